@@ -1,0 +1,131 @@
+"""The ``usdmorph`` command: argparse, logging, exit codes. The only module that prints."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import signal
+import sys
+import traceback
+
+from . import __version__
+from .errors import ExitCode, UsdMorphError, safe_text
+
+EPILOG = """exit codes: 0 ok, 64 usage, 65 bad input data, 66 missing input, 70 internal error,
+73 output cannot be created, 74 write failed, 130 interrupted, 143 terminated."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="usdmorph",
+        description="Morph the mesh in SOURCE into the mesh in TARGET (same topology, own UVs and textures) "
+        "and write a USD stage with time-sampled points, one shared UV map and cross-faded warped textures.",
+        epilog=EPILOG,
+    )
+    p.add_argument("source", help="source USD layer (.usda/.usdc/.usd/.usdz)")
+    p.add_argument("target", help="target USD layer (may be the same file as SOURCE)")
+    p.add_argument("-o", "--output", required=True, help="output stage (.usdc/.usda/.usd); textures go in <stem>_textures/ beside it")
+    p.add_argument("--force", action="store_true", help="replace an existing output")
+    g = p.add_argument_group("reading")
+    g.add_argument("--source-prim", metavar="PATH", help="source mesh prim (default: the single Mesh under the defaultPrim)")
+    g.add_argument("--target-prim", metavar="PATH", help="target mesh prim")
+    g.add_argument("--time", type=float, help="time code to read points at (default: the default value, else the first sample)")
+    g.add_argument("--uv-primvar", default="st", metavar="NAME", help="UV primvar name (default: st)")
+    g.add_argument("--source-texture", metavar="FILE", help="source colour texture (default: from the bound material)")
+    g.add_argument("--target-texture", metavar="FILE", help="target colour texture")
+    g.add_argument("--source-colorspace", choices=["auto", "sRGB", "raw"], help="decode the source texture as this (default: auto)")
+    g.add_argument("--target-colorspace", choices=["auto", "sRGB", "raw"], help="decode the target texture as this")
+    g = p.add_argument_group("shared UV map and textures")
+    g.add_argument("--uv-method", default="rotate", choices=["rotate"], help="how to build the shared UV map (default: rotate)")
+    g.add_argument("--uv-blend", type=float, default=0.5, metavar="T", help="0 = like the source map, 1 = like the target map (default 0.5)")
+    g.add_argument("--texture-size", type=int, metavar="N", help="warped texture size NxN (default: the larger input)")
+    g.add_argument("--filter", default="bilinear", choices=["bilinear", "nearest"], help="texture lookup filter (default: bilinear)")
+    g.add_argument("--float", dest="half", action="store_false", help="write 32-bit float EXRs instead of half")
+    g = p.add_argument_group("animation and shading")
+    g.add_argument("--frames", default="1:48", metavar="START:END", help="frame range of the morph (default 1:48)")
+    g.add_argument("--fps", type=float, default=24.0, help="frames per second (default 24)")
+    g.add_argument("--fallback-keys", type=int, default=5, metavar="K", help="pre-blended keys for the UsdPreviewSurface fallback (default 5)")
+    g.add_argument("--material-interface", action="store_true", help="put the time-sampled mix weight on a Material input")
+    g = p.add_argument_group("reporting")
+    g.add_argument("--report", metavar="FILE.json", help="write what was read, the estimated rotation, flips, sizes and timings")
+    g.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
+    g.add_argument("--debug-images", metavar="DIR", help="write PNG pictures of the UV maps and warped textures")
+    g.add_argument("--threads", type=int, default=0, help="cap OpenImageIO's threads (default: all cores)")
+    g.add_argument("-q", "--quiet", action="store_true", help="only errors on stderr")
+    g.add_argument("-v", "--verbose", action="store_true", help="debug messages on stderr")
+    g.add_argument("--traceback", action="store_true", help="show the Python traceback of an error (for developers)")
+    p.add_argument("--version", action="version", version=f"usdmorph {__version__}")
+    return p
+
+
+class _Terminated(Exception):
+    pass
+
+
+def _on_sigterm(signum, frame):  # noqa: ARG001
+    raise _Terminated()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse printed its message
+        return int(ExitCode.OK if exc.code in (0, None) else ExitCode.USAGE)
+    level = logging.ERROR if args.quiet else logging.DEBUG if args.verbose else logging.INFO
+    logger = logging.getLogger("usdmorph")
+    logger.setLevel(level)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("usdmorph: %(message)s"))
+    logger.handlers[:] = [handler]
+    logger.propagate = False
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
+    try:
+        from .pipeline import morph  # heavy imports after argument parsing
+
+        result = morph(
+            args.source, args.target, args.output,
+            source_prim=args.source_prim, target_prim=args.target_prim, time=args.time,
+            uv_primvar=args.uv_primvar, source_texture=args.source_texture, target_texture=args.target_texture,
+            source_colorspace=args.source_colorspace, target_colorspace=args.target_colorspace,
+            uv_method=args.uv_method, uv_blend=args.uv_blend, texture_size=args.texture_size,
+            frames=args.frames, fps=args.fps, fallback_keys=args.fallback_keys,
+            material_interface=args.material_interface, filter=args.filter, half=args.half,
+            force=args.force, debug_images=args.debug_images, report=args.report, threads=args.threads,
+        )
+    except UsdMorphError as exc:
+        if args.traceback:
+            traceback.print_exc()
+        print(f"usdmorph: error: {exc.category}: {safe_text(exc.message)}", file=sys.stderr)
+        return int(exc.exit_code)
+    except KeyboardInterrupt:
+        print("usdmorph: error: interrupted; nothing was written.", file=sys.stderr)
+        return int(ExitCode.INTERRUPTED)
+    except _Terminated:
+        print("usdmorph: error: terminated; nothing was written.", file=sys.stderr)
+        return int(ExitCode.TERMINATED)
+    except Exception as exc:  # noqa: BLE001 - a bug: say so, keep the traceback optional
+        if args.traceback:
+            traceback.print_exc()
+        print(f"usdmorph: error: internal error ({type(exc).__name__}: {safe_text(exc)}); "
+              "please report it with the output of --traceback.", file=sys.stderr)
+        return int(ExitCode.SOFTWARE)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    logger.info("wrote %s (rotation %.2f deg, %d flipped triangles)", result.output,
+                result.report["shared_uv"]["rotation_degrees"], result.report["shared_uv"]["flipped_triangles"])
+    if args.json:
+        print(json.dumps(result.report, indent=2, sort_keys=True, default=str))
+    return int(ExitCode.OK)
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def entry() -> None:
+    sys.exit(main())

@@ -1,0 +1,165 @@
+"""The only module that touches OpenImageIO and OpenEXR.
+
+Reading goes through OpenImageIO (shared/faults.md R5) with explicit limits (R6) and decodes
+the whole image before it is trusted (T6). EXRs are written with OpenEXR; PNG previews with
+OpenImageIO. Paths given here are final staging paths: committing them is ``commit.py``'s job.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import OpenEXR
+import OpenImageIO as oiio
+
+from .errors import InputError, InputNotFoundError, WriteError, quote_path, safe_text
+from .model import Image
+
+#: decoded-image budget per texture; 16k x 16k RGBA float is 4 GiB
+MAX_IMAGE_MB = 4096
+MAX_RESOLUTION = 32768
+MAX_CHANNELS = 64
+
+_FORMAT_BY_EXTENSION = {
+    ".exr": "openexr", ".png": "png", ".jpg": "jpeg", ".jpeg": "jpeg", ".tif": "tiff",
+    ".tiff": "tiff", ".tx": "tiff", ".tga": "targa", ".bmp": "bmp", ".hdr": "hdr",
+}
+
+
+def configure(threads: int = 0) -> None:
+    """Set OpenImageIO's global limits explicitly instead of trusting host-dependent defaults."""
+    oiio.attribute("try_all_readers", 0)
+    oiio.attribute("limits:imagesize_MB", MAX_IMAGE_MB)
+    oiio.attribute("limits:resolution", MAX_RESOLUTION)
+    oiio.attribute("limits:channels", MAX_CHANNELS)
+    if threads:
+        oiio.attribute("threads", int(threads))
+        oiio.attribute("exr_threads", int(threads))
+
+
+def _oiio_error(inp=None) -> str:
+    text = ""
+    try:
+        text = inp.geterror() if inp is not None else oiio.geterror()
+    except Exception:  # noqa: BLE001 - faults.md D3: the error text itself may not decode
+        text = ""
+    return safe_text(text).strip().replace("\n", " ") or "(no detail from OpenImageIO)"
+
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """The sRGB EOTF (IEC 61966-2-1), elementwise on float32 values in [0, 1]."""
+    c = np.asarray(c, dtype=np.float32)
+    return np.where(c <= 0.04045, c / 12.92, ((np.maximum(c, 0.0) + 0.055) / 1.055) ** 2.4).astype(np.float32)
+
+
+def linear_to_srgb(c: np.ndarray) -> np.ndarray:
+    c = np.clip(np.asarray(c, dtype=np.float32), 0.0, 1.0)
+    return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1.0 / 2.4) - 0.055).astype(np.float32)
+
+
+def _to_rgb(pixels: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
+    """Select colour channels by name; greyscale (Y or one channel) becomes RGB."""
+    upper = [n.split(".")[-1].upper() for n in names]
+    if all(c in upper for c in "RGB"):
+        return pixels[..., [upper.index("R"), upper.index("G"), upper.index("B")]]
+    if len(names) <= 2:  # Y or Y,A
+        return np.repeat(pixels[..., :1], 3, axis=2)
+    return pixels[..., :3]
+
+
+def read_texture(path: str, origin: str = "", color_space: str = "auto") -> Image:
+    """Decode a whole texture to (h, w, 3) float32 scene-linear.
+
+    ``color_space``: "auto" (8- and 16-bit integer images are sRGB, float images linear),
+    "sRGB" or "raw"/"linear" (no conversion). ``origin`` names the USD attribute the file came
+    from, for messages.
+    """
+    where = quote_path(path) + (f" (from {origin})" if origin else "")
+    if not os.path.isfile(path):
+        raise InputNotFoundError(f"texture {where} does not exist; fix the asset path or pass --source-texture/--target-texture.")
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise InputError(f"texture {where} cannot be read: {_oiio_error()}; convert it to EXR, PNG, TIFF or JPEG.")
+    try:
+        spec = inp.spec()
+        fmt = inp.format_name()
+        expected = _FORMAT_BY_EXTENSION.get(os.path.splitext(path)[1].lower())
+        if expected and fmt != expected:
+            raise InputError(f"texture {where} is a {fmt} file but its name says {expected}; rename it or convert it.")
+        if spec.deep:
+            raise InputError(f"texture {where} is a deep image, which cannot be warped; flatten it first.")
+        pixels = inp.read_image(0, 0, 0, spec.nchannels, "float")
+        if pixels is None:
+            raise InputError(f"texture {where} is damaged: {_oiio_error(inp)}; re-export it.")
+    finally:
+        inp.close()
+    pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
+    # map st to the display window: place the data window inside it
+    if (spec.x, spec.y, spec.width, spec.height) != (spec.full_x, spec.full_y, spec.full_width, spec.full_height):
+        full = np.zeros((spec.full_height, spec.full_width, spec.nchannels), dtype=np.float32)
+        y0, x0 = spec.y - spec.full_y, spec.x - spec.full_x
+        ys, xs = slice(max(y0, 0), min(y0 + spec.height, spec.full_height)), slice(max(x0, 0), min(x0 + spec.width, spec.full_width))
+        full[ys, xs] = pixels[ys.start - y0 : ys.stop - y0, xs.start - x0 : xs.stop - x0]
+        pixels = full
+    if not np.all(np.isfinite(pixels)):
+        pixels = np.nan_to_num(pixels, nan=0.0, posinf=65504.0, neginf=-65504.0)
+    rgb = np.ascontiguousarray(_to_rgb(pixels, tuple(spec.channelnames)))
+    is_integer = spec.format.basetype in (oiio.UINT8, oiio.UINT16, oiio.INT8, oiio.INT16)
+    mode = color_space.lower()
+    if mode == "auto":
+        mode = "srgb" if is_integer else "raw"
+    if mode == "srgb":
+        rgb = srgb_to_linear(rgb)
+        decoded_as = "sRGB"
+    elif mode in ("raw", "linear", "lin_rec709"):
+        decoded_as = "linear"
+    else:
+        raise InputError(f"texture {where} has colour space {color_space!r}; usdmorph reads 'auto', 'sRGB' or 'raw'.")
+    return Image(path=path, pixels=rgb, source_format=f"{fmt} {spec.format}", source_color_space=decoded_as)
+
+
+def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = None, half: bool = True) -> None:
+    """Write (h, w, 3) float32 scene-linear as a zip-compressed scanline EXR (R, G, B).
+
+    No DateTime or host data is stamped, so equal pixels give equal bytes (faults.md R11).
+    """
+    dtype = np.float16 if half else np.float32
+    data = np.ascontiguousarray(pixels, dtype=np.float32)
+    if half:
+        data = np.clip(data, -65504.0, 65504.0)
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    for key, value in sorted((metadata or {}).items()):
+        header[key] = str(value)
+    channels = {name: np.ascontiguousarray(data[..., i].astype(dtype)) for i, name in enumerate("RGB")}
+    try:
+        OpenEXR.File(header, channels).write(path)
+    except Exception as exc:  # noqa: BLE001 - OpenEXR raises RuntimeError/OSError alike
+        raise WriteError(f"cannot write {quote_path(path)}: {safe_text(exc)}; check free space and permissions.") from exc
+
+
+def write_png(path: str, pixels: np.ndarray, linear: bool = True) -> None:
+    """Write a picture for people: (h, w, 3|4) float, encoded as 8-bit sRGB PNG."""
+    data = np.asarray(pixels, dtype=np.float32)
+    rgb = linear_to_srgb(data[..., :3]) if linear else np.clip(data[..., :3], 0, 1)
+    if data.shape[2] == 4:
+        rgb = np.concatenate([rgb, np.clip(data[..., 3:4], 0, 1)], axis=2)
+    out8 = np.round(rgb * 255.0).astype(np.uint8)
+    spec = oiio.ImageSpec(out8.shape[1], out8.shape[0], out8.shape[2], "uint8")
+    out = oiio.ImageOutput.create(path)
+    if out is None or not out.open(path, spec):
+        raise WriteError(f"cannot write {quote_path(path)}: {_oiio_error(out)}; check the folder exists and is writable.")
+    ok = out.write_image(out8)
+    out.close()
+    if not ok:
+        raise WriteError(f"cannot write {quote_path(path)}: {_oiio_error(out)}; check free space.")
+
+
+def image_size(path: str) -> tuple[int, int]:
+    """(width, height) of an image without decoding it."""
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise InputError(f"cannot read {quote_path(path)}: {_oiio_error()}")
+    spec = inp.spec()
+    inp.close()
+    return spec.full_width, spec.full_height

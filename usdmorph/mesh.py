@@ -1,0 +1,80 @@
+"""Polygon triangulation and topology checks (numpy only)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError, TopologyMismatchError, quote_path
+from .model import MeshData, Triangulation
+
+
+def triangulate(face_counts: np.ndarray) -> Triangulation:
+    """Fan-triangulate polygons given by their vertex counts.
+
+    Face f with corners c0..c(n-1) (in faceVertexIndices order) becomes triangles
+    (c0, ci, ci+1) for i = 1..n-2, so winding and the first corner are kept.
+    """
+    counts = np.asarray(face_counts, dtype=np.int64)
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1])) if len(counts) else np.zeros(0, np.int64)
+    per_face = np.maximum(counts - 2, 0)
+    face = np.repeat(np.arange(len(counts), dtype=np.int64), per_face)
+    # i-th triangle within its face: 0 .. n-3
+    first_tri = np.concatenate(([0], np.cumsum(per_face)[:-1])) if len(counts) else per_face
+    local = np.arange(len(face), dtype=np.int64) - np.repeat(first_tri, per_face)
+    base = starts[face]
+    corners = np.stack([base, base + local + 1, base + local + 2], axis=1)
+    return Triangulation(corners=corners, face=face)
+
+
+def check_same_topology(source: MeshData, target: MeshData) -> None:
+    """Raise ``TopologyMismatchError`` naming both counts and the first differing face."""
+    where = f"{quote_path(source.layer)} <{source.prim_path}> and {quote_path(target.layer)} <{target.prim_path}>"
+    fix = "the morph needs two meshes with one vertex order and face list (e.g. one exported from the other)."
+    ns, nt = len(source.points), len(target.points)
+    fs, ft = len(source.face_counts), len(target.face_counts)
+    if ns != nt or fs != ft:
+        raise TopologyMismatchError(
+            f"{where} differ in topology: source has {ns} points and {fs} faces, "
+            f"target has {nt} points and {ft} faces; {fix}"
+        )
+    bad = np.nonzero(source.face_counts != target.face_counts)[0]
+    if len(bad) == 0 and not np.array_equal(source.face_indices, target.face_indices):
+        starts = np.concatenate(([0], np.cumsum(source.face_counts)[:-1]))
+        corner = int(np.nonzero(source.face_indices != target.face_indices)[0][0])
+        bad = np.array([np.searchsorted(starts, corner, side="right") - 1])
+    if len(bad):
+        f = int(bad[0])
+        s0 = int(np.sum(source.face_counts[:f]))
+        sv = source.face_indices[s0 : s0 + source.face_counts[f]].tolist()
+        tv = target.face_indices[s0 : s0 + target.face_counts[f]].tolist() if source.face_counts[f] == target.face_counts[f] else "(a face of %d vertices)" % target.face_counts[f]
+        raise TopologyMismatchError(
+            f"{where} differ in topology: face {f} is {sv} in the source and {tv} in the target "
+            f"({fs} faces each); {fix}"
+        )
+
+
+def check_mesh(mesh: MeshData) -> None:
+    """Validate counts, indices and finite values ourselves (USD's validators do not)."""
+    where = f"{quote_path(mesh.layer)} <{mesh.prim_path}>"
+    counts, idx, pts = mesh.face_counts, mesh.face_indices, mesh.points
+    if len(pts) == 0 or len(counts) == 0:
+        raise InputError(f"mesh {where} is empty ({len(pts)} points, {len(counts)} faces); pick a mesh with geometry.")
+    if np.any(counts < 3):
+        f = int(np.nonzero(counts < 3)[0][0])
+        raise InputError(f"mesh {where} has face {f} with {int(counts[f])} vertices; faces need 3 or more. Fix the mesh's faceVertexCounts.")
+    if int(counts.sum()) != len(idx):
+        raise InputError(
+            f"mesh {where} has faceVertexCounts summing to {int(counts.sum())} but {len(idx)} faceVertexIndices; fix the mesh."
+        )
+    if len(idx) and (idx.min() < 0 or idx.max() >= len(pts)):
+        k = int(np.nonzero((idx < 0) | (idx >= len(pts)))[0][0])
+        raise InputError(
+            f"mesh {where} faceVertexIndices[{k}] = {int(idx[k])} is outside [0, {len(pts)}); fix the mesh."
+        )
+    if not np.all(np.isfinite(pts)):
+        k = int(np.nonzero(~np.all(np.isfinite(pts), axis=1))[0][0])
+        raise InputError(f"mesh {where} point {k} is not finite ({pts[k].tolist()}); fix the points.")
+    uv = mesh.uv
+    if not np.all(np.isfinite(uv.values)):
+        k = int(np.nonzero(~np.all(np.isfinite(uv.values), axis=1))[0][0])
+        raise InputError(f"mesh {where} primvars:{uv.name} value {k} is not finite; fix the UVs.")

@@ -1,0 +1,128 @@
+"""Frozen data passed between the stages of the pipeline (numpy arrays, no pxr objects).
+
+Shapes and dtypes are part of the contract: every array below is documented with both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class UVSet:
+    """A texture-coordinate primvar flattened to one index per face-vertex corner.
+
+    values : (m, 2) float64, ``st`` with (0, 0) at the image's bottom-left.
+    corner_index : (c,) int64, the value used by each face-vertex corner (c = len(faceVertexIndices)).
+    interpolation : "vertex" or "faceVarying", as authored.
+    """
+
+    name: str
+    values: np.ndarray
+    corner_index: np.ndarray
+    interpolation: str
+
+    def corners(self) -> np.ndarray:
+        """(c, 2) float64: the ``st`` of every face-vertex corner."""
+        return self.values[self.corner_index]
+
+
+@dataclass(frozen=True)
+class TextureRef:
+    """Where a mesh's colour texture comes from.
+
+    ``resolved`` is the file to read; ``authored`` the asset path as written; ``origin`` the
+    attribute it was found on (``</Looks/M/Tex.inputs:file>``) or ``"--source-texture"``.
+    ``wrap`` is (wrapS, wrapT) for lookups outside [0, 1]: repeat, clamp, mirror or black.
+    """
+
+    resolved: str
+    authored: str
+    origin: str
+    wrap: tuple[str, str] = ("repeat", "repeat")
+    color_space: str = "auto"
+
+
+@dataclass(frozen=True)
+class MeshData:
+    """One input mesh, read at one time code, in its own local space.
+
+    points : (n, 3) float64 (the target's already converted into the source's up axis and units).
+    face_counts : (f,) int64.  face_indices : (c,) int64.
+    """
+
+    layer: str
+    prim_path: str
+    points: np.ndarray
+    face_counts: np.ndarray
+    face_indices: np.ndarray
+    orientation: str
+    subdivision_scheme: str
+    uv: UVSet
+    texture: TextureRef | None
+    up_axis: str
+    meters_per_unit: float
+    time: str = "default"
+    conversion: str = ""
+
+
+@dataclass(frozen=True)
+class Triangulation:
+    """Fan triangulation of the polygons; the authored polygons are kept for output.
+
+    corners : (t, 3) int64, face-vertex corner indices of each triangle.
+    face : (t,) int64, the polygon each triangle came from.
+    """
+
+    corners: np.ndarray
+    face: np.ndarray
+
+
+@dataclass(frozen=True)
+class SharedUV:
+    """The shared ("interpolation") UV map both ends of the morph use.
+
+    values : (k, 2) float64 st.  corner_index : (c,) int64, like ``UVSet.corner_index``.
+    rotation_degrees : the global rotation applied to the source map (thesis eq. 3.4-3.5).
+    flipped : triangles whose orientation is opposite to the map's dominant orientation.
+    degenerate : triangles of (near) zero area in the shared map.
+    fit_scale, fit_offset : the similarity ``st' = st * scale + offset`` that fitted it in [0,1]².
+    """
+
+    values: np.ndarray
+    corner_index: np.ndarray
+    interpolation: str
+    method: str
+    blend: float
+    rotation_degrees: float
+    flipped: int
+    degenerate: int
+    fit_scale: float = 1.0
+    fit_offset: tuple[float, float] = (0.0, 0.0)
+
+    def corners(self) -> np.ndarray:
+        return self.values[self.corner_index]
+
+
+@dataclass(frozen=True)
+class Image:
+    """A decoded texture in memory.
+
+    pixels : (h, w, ch) float32, scene-linear, rows from the top of the image.
+    """
+
+    path: str
+    pixels: np.ndarray
+    source_format: str
+    source_color_space: str
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def width(self) -> int:
+        return int(self.pixels.shape[1])
+
+    @property
+    def height(self) -> int:
+        return int(self.pixels.shape[0])

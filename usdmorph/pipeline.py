@@ -1,0 +1,320 @@
+"""morph(): read -> shared UV map -> warp textures -> write the stage.
+
+The one entry point for scripts; the CLI is a thin layer over it.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import __version__, commit, image_io, schema, usd_read
+from .errors import InputError, UsageError, quote_path
+from .mesh import check_mesh, check_same_topology, triangulate
+from .model import Image, MeshData, SharedUV
+from .pictures import draw_uv_layout, side_by_side
+from .usd_shade import ShadingPlan, fallback_key_times
+from .usd_write import StagePlan, verify_stage, write_stage
+from .uvmap import UV_METHODS, build_shared_uv
+from .warp import FILTERS, compute_coverage, warp_texture
+
+log = logging.getLogger("usdmorph")
+
+MAX_TEXTURE_SIZE = 16384
+
+
+@dataclass
+class MorphResult:
+    """What a morph produced: the output paths and the report (also written by ``--report``)."""
+
+    output: str
+    textures: list[str]
+    report: dict = field(default_factory=dict)
+    shared_uv: SharedUV | None = None
+
+
+def parse_frames(text: str) -> tuple[float, float]:
+    """'START:END' -> (start, end); START < END."""
+    try:
+        a, b = text.split(":")
+        start, end = float(a), float(b)
+    except ValueError:
+        raise UsageError(f"--frames {text!r} is not START:END; write it like 1:48.") from None
+    if not (np.isfinite(start) and np.isfinite(end)) or end <= start:
+        raise UsageError(f"--frames {text!r} must have START < END; write it like 1:48.")
+    return start, end
+
+
+class _Timer:
+    def __init__(self):
+        self.times: dict[str, float] = {}
+
+    def step(self, name: str, message: str):
+        log.info(message)
+        return _Step(self, name)
+
+
+class _Step:
+    def __init__(self, timer: _Timer, name: str):
+        self.timer, self.name = timer, name
+
+    def __enter__(self):
+        self.t0 = time.perf_counter()
+
+    def __exit__(self, *exc):
+        self.timer.times[self.name] = round(time.perf_counter() - self.t0, 4)
+
+
+def _rel(path: str, start_dir: str) -> str:
+    try:
+        return os.path.relpath(os.path.abspath(path), start_dir).replace(os.sep, "/")
+    except ValueError:  # another drive
+        return os.path.abspath(path)
+
+
+def _read_side(role: str, path: str, stages: dict, prim_path, time_code, uv_primvar, texture, color_space) -> MeshData:
+    key = os.path.realpath(path)
+    if key not in stages:
+        stages[key] = usd_read.open_stage(path, role)
+    stage = stages[key]
+    prim = usd_read.find_mesh(stage, path, prim_path, role)
+    mesh = usd_read.read_mesh(stage, path, prim, role, time=time_code, uv_primvar=uv_primvar,
+                              texture_override=texture, texture_color_space=color_space)
+    check_mesh(mesh)
+    return mesh
+
+
+def _describe(mesh: MeshData, image: Image) -> dict:
+    return {
+        "layer": mesh.layer,
+        "prim": mesh.prim_path,
+        "time": mesh.time,
+        "points": int(len(mesh.points)),
+        "faces": int(len(mesh.face_counts)),
+        "uv_primvar": mesh.uv.name,
+        "uv_interpolation": mesh.uv.interpolation,
+        "up_axis": mesh.up_axis,
+        "meters_per_unit": mesh.meters_per_unit,
+        "frame_conversion": mesh.conversion or "none",
+        "texture": {
+            "file": image.path,
+            "found_on": mesh.texture.origin if mesh.texture else "",
+            "size": [image.width, image.height],
+            "format": image.source_format,
+            "decoded_as": image.source_color_space,
+            "wrap": list(mesh.texture.wrap) if mesh.texture else [],
+        },
+    }
+
+
+def morph(
+    source: str,
+    target: str,
+    output: str,
+    *,
+    source_prim: str | None = None,
+    target_prim: str | None = None,
+    time: float | None = None,
+    uv_primvar: str = "st",
+    source_texture: str | None = None,
+    target_texture: str | None = None,
+    source_colorspace: str | None = None,
+    target_colorspace: str | None = None,
+    uv_method: str = "rotate",
+    uv_blend: float = 0.5,
+    texture_size: int | None = None,
+    frames: tuple[float, float] | str = (1.0, 48.0),
+    fps: float = 24.0,
+    fallback_keys: int = 5,
+    material_interface: bool = False,
+    filter: str = "bilinear",
+    half: bool = True,
+    force: bool = False,
+    debug_images: str | None = None,
+    report: str | None = None,
+    threads: int = 0,
+) -> MorphResult:
+    """Morph the mesh in ``source`` into the one in ``target`` and write the stage ``output``.
+
+    Raises a ``UsdMorphError`` subclass for every problem with the inputs or the output;
+    nothing is written unless every step succeeds.
+    """
+    start, end = parse_frames(frames) if isinstance(frames, str) else (float(frames[0]), float(frames[1]))
+    if end <= start:
+        raise UsageError(f"--frames {start:g}:{end:g} must have START < END.")
+    if not 0.0 <= uv_blend <= 1.0:
+        raise UsageError(f"--uv-blend {uv_blend} must lie in [0, 1].")
+    if uv_method not in UV_METHODS:
+        raise UsageError(f"--uv-method {uv_method!r} is unknown; choose from {', '.join(UV_METHODS)}.")
+    if filter not in FILTERS:
+        raise UsageError(f"--filter {filter!r} is unknown; choose from {', '.join(FILTERS)}.")
+    if not (fps > 0 and np.isfinite(fps)):
+        raise UsageError(f"--fps {fps} must be positive.")
+    if fallback_keys < 2:
+        raise UsageError(f"--fallback-keys {fallback_keys} must be at least 2.")
+    if texture_size is not None and not 1 <= texture_size <= MAX_TEXTURE_SIZE:
+        raise UsageError(f"--texture-size {texture_size} must lie in [1, {MAX_TEXTURE_SIZE}].")
+    commit.check_output(output, [source, target, source_texture or "", target_texture or ""], force)
+
+    schema.register()
+    image_io.configure(threads)
+    timer = _Timer()
+    stages: dict = {}
+    with timer.step("read_meshes", f"reading {source} and {target}"):
+        src = _read_side("source", source, stages, source_prim, time, uv_primvar, source_texture, source_colorspace)
+        tgt = _read_side("target", target, stages, target_prim, time, uv_primvar, target_texture, target_colorspace)
+        check_same_topology(src, tgt)
+        converted, note = usd_read.convert_frame(tgt.points, tgt.up_axis, tgt.meters_per_unit, src.up_axis, src.meters_per_unit)
+        tgt = MeshData(**{**tgt.__dict__, "points": converted, "conversion": note})
+    commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], force)
+
+    with timer.step("read_textures", "decoding textures"):
+        src_img = image_io.read_texture(src.texture.resolved, src.texture.origin, src.texture.color_space)
+        tgt_img = image_io.read_texture(tgt.texture.resolved, tgt.texture.origin, tgt.texture.color_space)
+
+    with timer.step("shared_uv", f"building the shared UV map ({uv_method}, blend {uv_blend:g})"):
+        tris = triangulate(src.face_counts)
+        shared = build_shared_uv(src.uv, tgt.uv, tris, blend=uv_blend, method=uv_method)
+    log.info("estimated rotation %.2f degrees; %d flipped, %d degenerate triangles in the shared map",
+             shared.rotation_degrees, shared.flipped, shared.degenerate)
+    if shared.flipped:
+        log.warning("the shared UV map has %d flipped triangles: the texture there will look smeared", shared.flipped)
+
+    size = texture_size or max(src_img.width, src_img.height, tgt_img.width, tgt_img.height)
+    shared_tri = shared.corners()[tris.corners]
+    with timer.step("rasterize", f"rasterising the shared map at {size}x{size}"):
+        coverage = compute_coverage(shared_tri, (size, size))
+    warped = {}
+    with timer.step("warp", "warping both textures into the shared map"):
+        for role, mesh, img in (("source", src, src_img), ("target", tgt, tgt_img)):
+            warped[role] = warp_texture(img.pixels, coverage, mesh.uv.corners()[tris.corners], wrap=mesh.texture.wrap, filter=filter)
+
+    out_abs = os.path.abspath(output)
+    out_dir = os.path.dirname(out_abs)
+    keys = fallback_key_times(start, end, fallback_keys)
+    names = {"source": "source_warped.exr", "target": "target_warped.exr"}
+    key_names = [f"blend_{k:02d}.exr" for k in range(len(keys))]
+    asset = commit.Staging.texture_asset
+    provenance = {
+        "usdmorph:source:layer": _rel(source, out_dir),
+        "usdmorph:source:primPath": src.prim_path,
+        "usdmorph:source:texture": _rel(src.texture.resolved, out_dir),
+        "usdmorph:target:layer": _rel(target, out_dir),
+        "usdmorph:target:primPath": tgt.prim_path,
+        "usdmorph:target:texture": _rel(tgt.texture.resolved, out_dir),
+        "usdmorph:warped:sourceTexture": asset(output, names["source"]),
+        "usdmorph:warped:targetTexture": asset(output, names["target"]),
+        "usdmorph:uv:method": uv_method,
+        "usdmorph:uv:blend": float(uv_blend),
+        "usdmorph:uv:rotationDegrees": float(round(shared.rotation_degrees, 6)),
+        "usdmorph:uv:flippedTriangles": int(shared.flipped),
+        "usdmorph:version": __version__,
+    }
+    shading = ShadingPlan(
+        source_texture=asset(output, names["source"]),
+        target_texture=asset(output, names["target"]),
+        fallback_keys=tuple((t, w, asset(output, n)) for (t, w), n in zip(keys, key_names)),
+        start=start, end=end, material_interface=material_interface, uv_primvar=uv_primvar,
+    )
+    indexed = shared.interpolation == "faceVarying"
+    plan = StagePlan(
+        root_name=_prim_name(os.path.splitext(os.path.basename(output))[0]),
+        mesh_name=src.prim_path.rsplit("/", 1)[-1],
+        source_points=src.points, target_points=tgt.points,
+        face_counts=src.face_counts, face_indices=src.face_indices,
+        orientation=src.orientation, subdivision_scheme=src.subdivision_scheme,
+        st_values=shared.values, st_indices=shared.corner_index if indexed else None,
+        st_interpolation=shared.interpolation, start=start, end=end, fps=fps,
+        up_axis=src.up_axis, meters_per_unit=src.meters_per_unit, shading=shading, provenance=provenance,
+    )
+
+    written = [os.path.join(out_dir, commit.texture_dir_name(output), n) for n in [*names.values(), *key_names]]
+    with commit.Staging(output) as staging:
+        with timer.step("write", f"writing {output} and {len(written)} EXRs"):
+            tool = f"usdmorph {__version__}"
+            for role, img in (("source", src_img), ("target", tgt_img)):
+                image_io.write_exr(staging.texture_path(names[role]), warped[role], half=half,
+                                   metadata={"software": tool, "usdmorph:inputTexture": os.path.basename(img.path)})
+            for (_t, w), name in zip(keys, key_names):
+                blend = (1.0 - w) * warped["source"] + w * warped["target"]  # thesis eq. 3.13
+                image_io.write_exr(staging.texture_path(name), blend, half=half,
+                                   metadata={"software": tool, "usdmorph:blendWeight": f"{w:.6g}"})
+            write_stage(staging.stage_path, plan)
+            verify_stage(staging.stage_path)
+            staging.commit()
+    if debug_images:
+        with timer.step("debug_images", f"writing pictures to {debug_images}"):
+            write_debug_images(debug_images, src, tgt, src_img, tgt_img, shared, tris, warped)
+
+    result_report = {
+        "usdmorph": __version__,
+        "output": output,
+        "textures": written,
+        "source": _describe(src, src_img),
+        "target": _describe(tgt, tgt_img),
+        "shared_uv": {
+            "method": uv_method,
+            "blend": uv_blend,
+            "rotation_degrees": shared.rotation_degrees,
+            "flipped_triangles": shared.flipped,
+            "degenerate_triangles": shared.degenerate,
+            "interpolation": shared.interpolation,
+            "values": int(len(shared.values)),
+            "fit_scale": shared.fit_scale,
+            "fit_offset": list(shared.fit_offset),
+        },
+        "texture_size": [size, size],
+        "texel_coverage": round(coverage.covered_fraction, 6),
+        "filter": filter,
+        "frames": [start, end],
+        "fps": fps,
+        "triangles": int(len(tris.corners)),
+        "timings_s": timer.times,
+    }
+    if report:
+        _write_json(report, result_report)
+    return MorphResult(output=output, textures=written, report=result_report, shared_uv=shared)
+
+
+def _prim_name(stem: str) -> str:
+    name = "".join(c if (c.isalnum() and c.isascii()) or c == "_" else "_" for c in stem) or "Morph"
+    return "_" + name if name[0].isdigit() else name
+
+
+def _write_json(path: str, data: dict) -> None:
+    tmp = path + ".tmp"
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            json.dump(data, f, indent=2, sort_keys=True, default=str)
+            f.write("\n")
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise InputError(f"cannot write the report {quote_path(path)}: {exc.strerror}; choose another --report path.") from None
+
+
+def write_debug_images(folder: str, src: MeshData, tgt: MeshData, src_img: Image, tgt_img: Image,
+                       shared: SharedUV, tris, warped: dict, size: int = 512) -> list[str]:
+    """The pictures a person checks first: the three UV layouts over their textures, and the
+    warped textures."""
+    os.makedirs(folder, exist_ok=True)
+    s_tri = src.uv.corners()[tris.corners]
+    t_tri = tgt.uv.corners()[tris.corners]
+    u_tri = shared.corners()[tris.corners]
+    pics = {
+        "source_uv.png": draw_uv_layout(src_img.pixels, s_tri, size),
+        "target_uv.png": draw_uv_layout(tgt_img.pixels, t_tri, size),
+        "shared_uv_source.png": draw_uv_layout(warped["source"], u_tri, size),
+        "shared_uv_target.png": draw_uv_layout(warped["target"], u_tri, size),
+    }
+    pics["uv_maps.png"] = side_by_side([pics["source_uv.png"], pics["target_uv.png"], pics["shared_uv_source.png"], pics["shared_uv_target.png"]])
+    written = []
+    for name, img in pics.items():
+        path = os.path.join(folder, name)
+        image_io.write_png(path, img)
+        written.append(path)
+    return written

@@ -1,0 +1,159 @@
+"""UV <-> pixel conventions and triangle rasterisation into a texel grid.
+
+Convention (docs/conventions.md): ``st`` (0, 0) is the image's bottom-left corner; texel
+(x, y) with y counted from the top row of a W x H image has its centre at
+s = (x + 0.5) / W, t = 1 - (y + 0.5) / H.  In continuous pixel coordinates (texel centres on
+integers) that is  px = s * W - 0.5,  py = (1 - t) * H - 0.5.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+def uv_to_pixel(st: np.ndarray, width: int, height: int) -> np.ndarray:
+    """(k, 2) st -> (k, 2) continuous pixel coords (x right, y down, texel centres on integers)."""
+    st = np.asarray(st, dtype=np.float64)
+    out = np.empty_like(st)
+    out[..., 0] = st[..., 0] * width - 0.5
+    out[..., 1] = (1.0 - st[..., 1]) * height - 0.5
+    return out
+
+
+def pixel_to_uv(px: np.ndarray, width: int, height: int) -> np.ndarray:
+    """Inverse of :func:`uv_to_pixel`."""
+    px = np.asarray(px, dtype=np.float64)
+    out = np.empty_like(px)
+    out[..., 0] = (px[..., 0] + 0.5) / width
+    out[..., 1] = 1.0 - (px[..., 1] + 0.5) / height
+    return out
+
+
+def texel_centres(width: int, height: int) -> np.ndarray:
+    """(height, width, 2) float64: the st of every texel centre."""
+    x = (np.arange(width) + 0.5) / width
+    t = 1.0 - (np.arange(height) + 0.5) / height
+    s_grid, t_grid = np.meshgrid(x, t)
+    return np.stack([s_grid, t_grid], axis=-1)
+
+
+@numba.njit(cache=True, nogil=True)
+def _cover(tri_px, height, width, tri_id, bary):
+    """Exact coverage: texel centres inside a triangle get its id and barycentrics.
+
+    A texel on a shared edge goes to the first triangle that claims it (deterministic order).
+    """
+    n = tri_px.shape[0]
+    for k in range(n):
+        x0 = tri_px[k, 0, 0]
+        y0 = tri_px[k, 0, 1]
+        x1 = tri_px[k, 1, 0]
+        y1 = tri_px[k, 1, 1]
+        x2 = tri_px[k, 2, 0]
+        y2 = tri_px[k, 2, 1]
+        area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+        if abs(area) < 1e-12:
+            continue
+        inv = 1.0 / area
+        xmin = max(int(np.ceil(min(x0, x1, x2) - 1e-9)), 0)
+        xmax = min(int(np.floor(max(x0, x1, x2) + 1e-9)), width - 1)
+        ymin = max(int(np.ceil(min(y0, y1, y2) - 1e-9)), 0)
+        ymax = min(int(np.floor(max(y0, y1, y2) + 1e-9)), height - 1)
+        for y in range(ymin, ymax + 1):
+            for x in range(xmin, xmax + 1):
+                if tri_id[y, x] >= 0:
+                    continue
+                # barycentric coordinates of the texel centre (thesis eq. 3.10)
+                l0 = ((x1 - x) * (y2 - y) - (x2 - x) * (y1 - y)) * inv
+                l1 = ((x2 - x) * (y0 - y) - (x0 - x) * (y2 - y)) * inv
+                l2 = 1.0 - l0 - l1
+                if l0 >= -1e-9 and l1 >= -1e-9 and l2 >= -1e-9:
+                    tri_id[y, x] = k
+                    bary[y, x, 0] = l0
+                    bary[y, x, 1] = l1
+                    bary[y, x, 2] = l2
+
+
+@numba.njit(cache=True, nogil=True)
+def _closest_on_segment(px, py, ax, ay, bx, by):
+    dx = bx - ax
+    dy = by - ay
+    den = dx * dx + dy * dy
+    u = 0.0
+    if den > 0.0:
+        u = ((px - ax) * dx + (py - ay) * dy) / den
+        u = min(max(u, 0.0), 1.0)
+    cx = ax + u * dx
+    cy = ay + u * dy
+    return (px - cx) * (px - cx) + (py - cy) * (py - cy), u
+
+
+@numba.njit(cache=True, nogil=True)
+def _ring(tri_px, height, width, radius, tri_id, bary, dist2):
+    """Gutter ring: uncovered texels within ``radius`` texels of a triangle take the
+    barycentrics of the closest point on its boundary, so lookups that straddle an island's
+    border read the border's colour rather than whatever lies outside the island."""
+    n = tri_px.shape[0]
+    r2 = radius * radius
+    for k in range(n):
+        x0 = tri_px[k, 0, 0]
+        y0 = tri_px[k, 0, 1]
+        x1 = tri_px[k, 1, 0]
+        y1 = tri_px[k, 1, 1]
+        x2 = tri_px[k, 2, 0]
+        y2 = tri_px[k, 2, 1]
+        area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+        if abs(area) < 1e-12:
+            continue
+        xmin = max(int(np.ceil(min(x0, x1, x2) - radius)), 0)
+        xmax = min(int(np.floor(max(x0, x1, x2) + radius)), width - 1)
+        ymin = max(int(np.ceil(min(y0, y1, y2) - radius)), 0)
+        ymax = min(int(np.floor(max(y0, y1, y2) + radius)), height - 1)
+        for y in range(ymin, ymax + 1):
+            for x in range(xmin, xmax + 1):
+                if tri_id[y, x] >= 0 and dist2[y, x] == 0.0:
+                    continue
+                d01, u01 = _closest_on_segment(x, y, x0, y0, x1, y1)
+                d12, u12 = _closest_on_segment(x, y, x1, y1, x2, y2)
+                d20, u20 = _closest_on_segment(x, y, x2, y2, x0, y0)
+                d = d01
+                b0 = 1.0 - u01
+                b1 = u01
+                b2 = 0.0
+                if d12 < d:
+                    d = d12
+                    b0 = 0.0
+                    b1 = 1.0 - u12
+                    b2 = u12
+                if d20 < d:
+                    d = d20
+                    b0 = u20
+                    b1 = 0.0
+                    b2 = 1.0 - u20
+                if d <= r2 and d < dist2[y, x]:
+                    dist2[y, x] = d
+                    tri_id[y, x] = k
+                    bary[y, x, 0] = b0
+                    bary[y, x, 1] = b1
+                    bary[y, x, 2] = b2
+
+
+def rasterize(tri_st: np.ndarray, width: int, height: int, ring: float = 2.0):
+    """Rasterise triangles given in st into a ``height x width`` texel grid.
+
+    tri_st : (t, 3, 2) float64, the triangles' corners in st.
+    Returns ``(tri_id, bary, inside)``: tri_id (h, w) int32, -1 where no triangle is near;
+    bary (h, w, 3) float64, barycentric coordinates in that triangle (clamped to its boundary
+    for ring texels); inside (h, w) bool, True where the texel centre lies in the triangle.
+    """
+    tri_px = uv_to_pixel(np.ascontiguousarray(tri_st, dtype=np.float64).reshape(-1, 2), width, height)
+    tri_px = np.ascontiguousarray(tri_px.reshape(-1, 3, 2))
+    tri_id = np.full((height, width), -1, dtype=np.int32)
+    bary = np.zeros((height, width, 3), dtype=np.float64)
+    _cover(tri_px, height, width, tri_id, bary)
+    inside = tri_id >= 0
+    if ring > 0:
+        dist2 = np.where(inside, 0.0, np.inf)
+        _ring(tri_px, height, width, float(ring), tri_id, bary, dist2)
+    return tri_id, bary, inside

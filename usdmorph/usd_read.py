@@ -1,0 +1,269 @@
+"""pxr boundary in: open a layer, pick the mesh, read it into numpy (model.MeshData).
+
+Every pxr warning or invalid object becomes a ``UsdMorphError`` here; nothing past this module
+sees a pxr type.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+from pxr import Sdf, Tf, Usd, UsdGeom, UsdShade
+
+from .errors import InputError, InputNotFoundError, UsageError, quote_path, safe_text
+from .model import MeshData, TextureRef, UVSet
+
+USD_EXTENSIONS = (".usda", ".usdc", ".usd", ".usdz")
+_WRAPS = {"repeat": "repeat", "clamp": "clamp", "mirror": "mirror", "black": "black", "useMetadata": "repeat"}
+
+
+def _tf_text(exc: Exception) -> str:
+    """Tf.ErrorException text without ever raising (faults.md R4/D3)."""
+    parts = []
+    for arg in getattr(exc, "args", ()):
+        try:
+            parts.append(safe_text(getattr(arg, "commentary", arg)))
+        except Exception:  # noqa: BLE001
+            parts.append("(error text undecodable)")
+    return "; ".join(p for p in parts if p).replace("\n", " ") or safe_text(type(exc).__name__)
+
+
+def open_stage(path: str, role: str) -> Usd.Stage:
+    """Open ``path`` read-only with every layer detached from its file (faults.md R2)."""
+    if not os.path.exists(path):
+        raise InputNotFoundError(f"{role} layer {quote_path(path)} does not exist; check the path.")
+    if not os.path.isfile(path):
+        raise InputError(f"{role} layer {quote_path(path)} is not a file; pass a .usda, .usdc, .usd or .usdz layer.")
+    if os.path.splitext(path)[1].lower() not in USD_EXTENSIONS:
+        raise InputError(f"{role} layer {quote_path(path)} is not a USD layer; pass a .usda, .usdc, .usd or .usdz file.")
+    Sdf.Layer.SetDetachedLayerRules(Sdf.Layer.DetachedLayerRules().IncludeAll())
+    try:
+        stage = Usd.Stage.Open(os.path.abspath(path), Usd.Stage.LoadAll)
+    except Tf.ErrorException as exc:
+        raise InputError(f"{role} layer {quote_path(path)} cannot be opened: {_tf_text(exc)}; re-export it.") from None
+    if stage is None:
+        raise InputError(f"{role} layer {quote_path(path)} cannot be opened; re-export it.")
+    return stage
+
+
+def _meshes(stage: Usd.Stage, root: Usd.Prim | None = None) -> list[Usd.Prim]:
+    prims = Usd.PrimRange(root, Usd.TraverseInstanceProxies()) if root else stage.Traverse(Usd.TraverseInstanceProxies())
+    return [p for p in prims if p.IsA(UsdGeom.Mesh)]
+
+
+def _list(prims: list[Usd.Prim], limit: int = 8) -> str:
+    names = [f"<{p.GetPath()}>" for p in prims[:limit]]
+    more = f" and {len(prims) - limit} more" if len(prims) > limit else ""
+    return ", ".join(names) + more
+
+
+def find_mesh(stage: Usd.Stage, path: str, prim_path: str | None, role: str) -> Usd.Prim:
+    """The mesh to morph: ``prim_path`` if given, else the single Mesh under the defaultPrim,
+    else the single Mesh in the stage."""
+    flag = f"--{role}-prim"
+    if prim_path:
+        if not Sdf.Path.IsValidPathString(prim_path) or not Sdf.Path(prim_path).IsAbsolutePath() or not Sdf.Path(prim_path).IsPrimPath():
+            raise UsageError(f"{flag} {prim_path!r} is not an absolute prim path; write it like /World/Cat.")
+        prim = stage.GetPrimAtPath(prim_path)
+        if not prim or not prim.IsValid():
+            meshes = _meshes(stage)
+            hint = f"meshes there: {_list(meshes)}" if meshes else "it has no meshes"
+            raise InputNotFoundError(f"no prim at <{prim_path}> in {quote_path(path)}; {hint}. Pass one with {flag}.")
+        if not prim.IsA(UsdGeom.Mesh):
+            meshes = _meshes(stage, prim) or _meshes(stage)
+            raise InputError(
+                f"<{prim_path}> in {quote_path(path)} is a {prim.GetTypeName() or 'typeless prim'}, not a Mesh; "
+                f"meshes: {_list(meshes) or 'none'}. Pass one with {flag}."
+            )
+        return prim
+    default = stage.GetDefaultPrim()
+    candidates = _meshes(stage, default) if default else []
+    if len(candidates) != 1:
+        everywhere = _meshes(stage)
+        if len(everywhere) == 1:
+            return everywhere[0]
+        if not candidates:
+            candidates = everywhere
+    if len(candidates) == 1:
+        return candidates[0]
+    if not candidates:
+        raise InputError(f"{role} layer {quote_path(path)} holds no Mesh prim; pass a layer with a UsdGeom.Mesh.")
+    raise InputError(f"{role} layer {quote_path(path)} holds {len(candidates)} meshes: {_list(candidates)}; choose one with {flag}.")
+
+
+def _time_for(attr: Usd.Attribute, time: float | None) -> tuple[Usd.TimeCode, str]:
+    if time is not None:
+        return Usd.TimeCode(time), f"{time:g}"
+    if attr.HasAuthoredValue() and attr.Get(Usd.TimeCode.Default()) is not None:
+        return Usd.TimeCode.Default(), "default"
+    samples = attr.GetTimeSamples()
+    if samples:
+        return Usd.TimeCode(samples[0]), f"{samples[0]:g} (first time sample)"
+    return Usd.TimeCode.Default(), "default"
+
+
+def _array(attr: Usd.Attribute, time: Usd.TimeCode, dtype, where: str, what: str) -> np.ndarray:
+    value = attr.Get(time)
+    if value is None:
+        raise InputError(f"mesh {where} has no {what} value at that time; author {attr.GetName()}.")
+    return np.asarray(value, dtype=dtype)
+
+
+def _read_uv(prim: Usd.Prim, name: str, time: Usd.TimeCode, face_indices: np.ndarray, n_points: int, where: str) -> UVSet:
+    api = UsdGeom.PrimvarsAPI(prim)
+    pv = api.GetPrimvar(name)
+    if not pv or not pv.HasValue():
+        others = [p.GetPrimvarName() for p in api.GetPrimvarsWithValues()
+                  if p.GetTypeName() in (Sdf.ValueTypeNames.TexCoord2fArray, Sdf.ValueTypeNames.Float2Array,
+                                         Sdf.ValueTypeNames.TexCoord2dArray, Sdf.ValueTypeNames.Double2Array)]
+        hint = f"its 2D primvars: {', '.join(others)}; pass one with --uv-primvar" if others else "add a texCoord2f[] primvars:st"
+        raise InputError(f"mesh {where} has no primvars:{name}; {hint}.")
+    interp = pv.GetInterpolation()
+    if interp == UsdGeom.Tokens.varying:
+        interp = UsdGeom.Tokens.vertex  # the same for polygonal meshes
+    if interp not in (UsdGeom.Tokens.vertex, UsdGeom.Tokens.faceVarying):
+        raise InputError(f"mesh {where} primvars:{name} has interpolation '{interp}'; UVs need 'vertex' or 'faceVarying'.")
+    raw = pv.Get(time)
+    if raw is None:
+        samples = pv.GetAttr().GetTimeSamples()
+        raw = pv.Get(Usd.TimeCode(samples[0])) if samples else None
+    values = np.asarray(raw, dtype=np.float64) if raw is not None else np.zeros((0, 2))
+    if values.ndim != 2 or values.shape[1] != 2:
+        raise InputError(f"mesh {where} primvars:{name} is of type {pv.GetTypeName()}; UVs need 2 components (texCoord2f[]).")
+    expected = n_points if interp == UsdGeom.Tokens.vertex else len(face_indices)
+    if pv.IsIndexed():
+        idx = np.asarray(pv.GetIndices(time), dtype=np.int64)
+        if len(idx) != expected:
+            raise InputError(f"mesh {where} primvars:{name}:indices has {len(idx)} entries, {interp} needs {expected}; fix the UVs.")
+        if len(idx) and (idx.min() < 0 or idx.max() >= len(values)):
+            k = int(np.nonzero((idx < 0) | (idx >= len(values)))[0][0])
+            raise InputError(f"mesh {where} primvars:{name}:indices[{k}] = {int(idx[k])} is outside [0, {len(values)}); fix the UVs.")
+    else:
+        if len(values) != expected:
+            raise InputError(f"mesh {where} primvars:{name} has {len(values)} values, {interp} needs {expected}; fix the UVs.")
+        idx = np.arange(expected, dtype=np.int64)
+    corner = idx[face_indices] if interp == UsdGeom.Tokens.vertex else idx
+    if interp == UsdGeom.Tokens.vertex and pv.IsIndexed():
+        # expand to one value per point so corner indices are point indices
+        values, corner = values[idx], face_indices.copy()
+    return UVSet(name=name, values=values, corner_index=corner.astype(np.int64), interpolation=str(interp))
+
+
+def _asset(attr: Usd.Attribute) -> tuple[str, str]:
+    """(authored, resolved) for an asset attribute, resolving relative to its authoring layer."""
+    value = attr.Get()
+    if value is None:
+        return "", ""
+    authored = value.path
+    resolved = value.resolvedPath
+    if not resolved and authored:
+        stack = attr.GetPropertyStack(Usd.TimeCode.Default())
+        layer = stack[0].layer if stack else None
+        if layer is not None and not layer.anonymous:
+            resolved = Sdf.ComputeAssetPathRelativeToLayer(layer, authored)
+    return authored, resolved
+
+
+def find_texture(prim: Usd.Prim, where: str, role: str) -> TextureRef:
+    """The colour texture of the material bound to ``prim``: UsdPreviewSurface
+    ``inputs:diffuseColor`` <- UsdUVTexture ``inputs:file``."""
+    flag = f"--{role}-texture"
+    material, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()
+    if not material:
+        raise InputError(f"mesh {where} has no bound material to take a texture from; pass {flag} FILE.")
+    surface = material.ComputeSurfaceSource()[0]
+    if not surface or surface.GetIdAttr().Get() != "UsdPreviewSurface":
+        raise InputError(
+            f"material <{material.GetPath()}> of mesh {where} has no UsdPreviewSurface on outputs:surface; pass {flag} FILE."
+        )
+    diffuse = surface.GetInput("diffuseColor")
+    sources = diffuse.GetConnectedSources()[0] if diffuse else []
+    if not sources:
+        raise InputError(f"<{surface.GetPath()}.inputs:diffuseColor> of mesh {where} is not textured; pass {flag} FILE.")
+    tex = UsdShade.Shader(sources[0].source.GetPrim())
+    if not tex or tex.GetIdAttr().Get() != "UsdUVTexture":
+        raise InputError(f"<{surface.GetPath()}.inputs:diffuseColor> of mesh {where} is not fed by a UsdUVTexture; pass {flag} FILE.")
+    file_input = tex.GetInput("file")
+    origin = f"<{tex.GetPath()}.inputs:file>"
+    if not file_input:
+        raise InputError(f"{origin} of mesh {where} is not authored; pass {flag} FILE.")
+    authored, resolved = _asset(file_input.GetAttr())
+    if not resolved or not os.path.isfile(resolved):
+        shown = f" (resolved to {quote_path(resolved)})" if resolved else ""
+        raise InputNotFoundError(f"texture @{authored}@ of {origin}{shown} does not exist; fix the asset path or pass {flag} FILE.")
+
+    def _get(name: str, default: str) -> str:
+        inp = tex.GetInput(name)
+        value = inp.Get() if inp else None
+        return str(value) if value else default
+
+    wrap = (_WRAPS.get(_get("wrapS", "useMetadata"), "repeat"), _WRAPS.get(_get("wrapT", "useMetadata"), "repeat"))
+    cs = _get("sourceColorSpace", "auto")
+    return TextureRef(resolved=resolved, authored=authored, origin=origin, wrap=wrap, color_space=cs)
+
+
+def convert_frame(points: np.ndarray, from_up: str, from_mpu: float, to_up: str, to_mpu: float) -> tuple[np.ndarray, str]:
+    """Express points authored in (from_up, from_mpu) in the frame (to_up, to_mpu)."""
+    out = np.asarray(points, dtype=np.float64)
+    notes = []
+    if from_mpu != to_mpu:
+        out = out * (from_mpu / to_mpu)
+        notes.append(f"scaled by {from_mpu / to_mpu:g} (metersPerUnit {from_mpu:g} -> {to_mpu:g})")
+    if from_up != to_up:
+        x, y, z = out[:, 0], out[:, 1], out[:, 2]
+        if from_up == "Y" and to_up == "Z":  # +90 degrees about X: +Y becomes +Z
+            out = np.stack([x, -z, y], axis=1)
+        else:  # Z-up -> Y-up: -90 degrees about X
+            out = np.stack([x, z, -y], axis=1)
+        notes.append(f"rotated {from_up}-up -> {to_up}-up about X")
+    return out, "; ".join(notes)
+
+
+def read_mesh(
+    stage: Usd.Stage,
+    path: str,
+    prim: Usd.Prim,
+    role: str,
+    time: float | None = None,
+    uv_primvar: str = "st",
+    texture_override: str | None = None,
+    texture_color_space: str | None = None,
+) -> MeshData:
+    """Read the mesh at ``prim`` (points at ``time``: default value, else first sample)."""
+    mesh = UsdGeom.Mesh(prim)
+    where = f"{quote_path(path)} <{prim.GetPath()}>"
+    points_attr = mesh.GetPointsAttr()
+    tc, time_text = _time_for(points_attr, time)
+    points = _array(points_attr, tc, np.float64, where, "points").reshape(-1, 3)
+    counts = _array(mesh.GetFaceVertexCountsAttr(), tc, np.int64, where, "faceVertexCounts").reshape(-1)
+    indices = _array(mesh.GetFaceVertexIndicesAttr(), tc, np.int64, where, "faceVertexIndices").reshape(-1)
+    for attr in (mesh.GetFaceVertexCountsAttr(), mesh.GetFaceVertexIndicesAttr()):
+        if attr.GetNumTimeSamples() > 1:
+            raise InputError(f"mesh {where} has time-sampled {attr.GetName()} (changing topology); usdmorph needs fixed topology.")
+    if len(counts) and int(counts.sum()) != len(indices):
+        raise InputError(f"mesh {where} faceVertexCounts sum to {int(counts.sum())} but it has {len(indices)} faceVertexIndices; fix the mesh.")
+    if len(indices) and (indices.min() < 0 or indices.max() >= len(points)):
+        raise InputError(f"mesh {where} has faceVertexIndices outside [0, {len(points)}); fix the mesh.")
+    uv = _read_uv(prim, uv_primvar, tc, indices, len(points), where)
+    if texture_override:
+        texture = TextureRef(resolved=texture_override, authored=texture_override, origin=f"--{role}-texture",
+                             color_space=texture_color_space or "auto")
+    else:
+        texture = find_texture(prim, where, role)
+        if texture_color_space:
+            texture = TextureRef(texture.resolved, texture.authored, texture.origin, texture.wrap, texture_color_space)
+    return MeshData(
+        layer=path,
+        prim_path=str(prim.GetPath()),
+        points=points,
+        face_counts=counts,
+        face_indices=indices,
+        orientation=str(mesh.GetOrientationAttr().Get() or "rightHanded"),
+        subdivision_scheme=str(mesh.GetSubdivisionSchemeAttr().Get() or "catmullClark"),
+        uv=uv,
+        texture=texture,
+        up_axis=str(UsdGeom.GetStageUpAxis(stage)),
+        meters_per_unit=float(UsdGeom.GetStageMetersPerUnit(stage)),
+        time=time_text,
+    )

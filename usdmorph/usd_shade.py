@@ -1,0 +1,118 @@
+"""The material network of the output stage, authored directly in UsdShade.
+
+MaterialX (render context ``mtlx``)::
+
+    ND_geompropvalue_vector2 (geomprop "st")
+        -> ND_image_color3 (warped source EXR) -> ND_mix_color3.bg
+        -> ND_image_color3 (warped target EXR) -> ND_mix_color3.fg
+    ND_mix_color3.mix: time-sampled 0 at START, 1 at END
+    ND_mix_color3 -> ND_UsdPreviewSurface_surfaceshader.diffuseColor -> outputs:mtlx:surface
+
+Universal fallback (``outputs:surface``) for renderers without MaterialX::
+
+    UsdPrimvarReader_float2 (st) -> UsdUVTexture (file time-sampled through K pre-blended
+    keys, held between samples; sourceColorSpace "raw") -> UsdPreviewSurface.diffuseColor
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pxr import Sdf, Usd, UsdShade
+
+WORKING_SPACE = "lin_rec709"
+MIX_INPUT = "morph_mix"
+
+
+@dataclass(frozen=True)
+class ShadingPlan:
+    """What the network needs to know: texture asset paths relative to the output layer."""
+
+    source_texture: str
+    target_texture: str
+    fallback_keys: tuple[tuple[float, float, str], ...]  # (time, blend weight, asset path)
+    start: float
+    end: float
+    material_interface: bool = False
+    uv_primvar: str = "st"
+
+
+def fallback_key_times(start: float, end: float, count: int) -> list[tuple[float, float]]:
+    """(time, weight) of ``count`` pre-blended keys.
+
+    Asset-valued samples are held, not interpolated: key k (weight k/(K-1)) is placed where
+    the true weight is halfway between it and key k-1, so every frame shows the key nearest
+    its true weight; key 0 sits at START and the last key is shown from halfway on to END.
+    """
+    if count < 2:
+        raise ValueError("fallback keys need at least 2 keys")
+    out = [(float(start), 0.0)]
+    for k in range(1, count):
+        w = k / (count - 1)
+        out.append((start + (w - 0.5 / (count - 1)) * (end - start), w))
+    return out
+
+
+def _shader(stage: Usd.Stage, path: Sdf.Path, shader_id: str) -> UsdShade.Shader:
+    shader = UsdShade.Shader.Define(stage, path)
+    shader.CreateIdAttr(shader_id)
+    return shader
+
+
+def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan) -> UsdShade.Material:
+    """Author the morph material at ``material_path`` and return it."""
+    material = UsdShade.Material.Define(stage, material_path)
+
+    # --- MaterialX network --------------------------------------------------------------
+    st = _shader(stage, material_path.AppendChild("mtlx_st"), "ND_geompropvalue_vector2")
+    st.CreateInput("geomprop", Sdf.ValueTypeNames.String).Set(plan.uv_primvar)
+    st_out = st.CreateOutput("out", Sdf.ValueTypeNames.Float2)
+
+    images = {}
+    for role, asset in (("source", plan.source_texture), ("target", plan.target_texture)):
+        image = _shader(stage, material_path.AppendChild(f"mtlx_{role}_image"), "ND_image_color3")
+        file_input = image.CreateInput("file", Sdf.ValueTypeNames.Asset)
+        file_input.Set(Sdf.AssetPath(asset))
+        file_input.GetAttr().SetColorSpace(WORKING_SPACE)
+        image.CreateInput("texcoord", Sdf.ValueTypeNames.Float2).ConnectToSource(st_out)
+        images[role] = image.CreateOutput("out", Sdf.ValueTypeNames.Color3f)
+
+    mix = _shader(stage, material_path.AppendChild("mtlx_mix"), "ND_mix_color3")
+    mix.CreateInput("bg", Sdf.ValueTypeNames.Color3f).ConnectToSource(images["source"])
+    mix.CreateInput("fg", Sdf.ValueTypeNames.Color3f).ConnectToSource(images["target"])
+    mix_input = mix.CreateInput("mix", Sdf.ValueTypeNames.Float)
+    if plan.material_interface:
+        weight = material.CreateInput(MIX_INPUT, Sdf.ValueTypeNames.Float)
+        mix_input.ConnectToSource(weight)
+        weight_attr = weight.GetAttr()
+    else:
+        weight_attr = mix_input.GetAttr()
+    weight_attr.Set(0.0, Usd.TimeCode(plan.start))
+    weight_attr.Set(1.0, Usd.TimeCode(plan.end))
+    mix_out = mix.CreateOutput("out", Sdf.ValueTypeNames.Color3f)
+
+    surface = _shader(stage, material_path.AppendChild("mtlx_surface"), "ND_UsdPreviewSurface_surfaceshader")
+    surface.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(mix_out)
+    surface_out = surface.CreateOutput("out", Sdf.ValueTypeNames.Token)
+    material.CreateSurfaceOutput("mtlx").ConnectToSource(surface_out)
+
+    # --- universal fallback ---------------------------------------------------------------
+    reader = _shader(stage, material_path.AppendChild("preview_st"), "UsdPrimvarReader_float2")
+    reader.CreateInput("varname", Sdf.ValueTypeNames.String).Set(plan.uv_primvar)
+    reader_out = reader.CreateOutput("result", Sdf.ValueTypeNames.Float2)
+
+    tex = _shader(stage, material_path.AppendChild("preview_texture"), "UsdUVTexture")
+    file_input = tex.CreateInput("file", Sdf.ValueTypeNames.Asset)
+    for time, _weight, asset in plan.fallback_keys:
+        file_input.Set(Sdf.AssetPath(asset), Usd.TimeCode(time))
+    tex.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set("raw")
+    tex.CreateInput("wrapS", Sdf.ValueTypeNames.Token).Set("clamp")
+    tex.CreateInput("wrapT", Sdf.ValueTypeNames.Token).Set("clamp")
+    tex.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(reader_out)
+    rgb = tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+
+    preview = _shader(stage, material_path.AppendChild("preview_surface"), "UsdPreviewSurface")
+    preview.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(rgb)
+    preview.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(0.6)
+    material.CreateSurfaceOutput().ConnectToSource(preview.CreateOutput("surface", Sdf.ValueTypeNames.Token))
+    return material
