@@ -10,6 +10,17 @@ __version__ = "0.1.0"
 from .errors import ExitCode, UsdMorphError  # noqa: E402
 
 
+def _register_schema() -> None:
+    # USD reads schema plugins once, when its schema registry is first used: register ours on
+    # import, so HasAPI("TextureMorphAPI") works in the importing process.
+    from .schema import register
+
+    register()
+
+
+_register_schema()
+
+
 def morph(*args, **kwargs):
     """See :func:`usdmorph.pipeline.morph`."""
     from .pipeline import morph as _morph  # heavy imports (pxr, OIIO, numba) only when used

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import tempfile
 import time
 from dataclasses import dataclass, field
 
@@ -77,14 +78,14 @@ def _rel(path: str, start_dir: str) -> str:
         return os.path.abspath(path)
 
 
-def _read_side(role: str, path: str, stages: dict, prim_path, time_code, uv_primvar, texture, color_space) -> MeshData:
+def _read_side(role: str, path: str, stages: dict, prim_path, time_code, uv_primvar, texture, color_space, scratch) -> MeshData:
     key = os.path.realpath(path)
     if key not in stages:
         stages[key] = usd_read.open_stage(path, role)
     stage = stages[key]
     prim = usd_read.find_mesh(stage, path, prim_path, role)
     mesh = usd_read.read_mesh(stage, path, prim, role, time=time_code, uv_primvar=uv_primvar,
-                              texture_override=texture, texture_color_space=color_space)
+                              texture_override=texture, texture_color_space=color_space, scratch=scratch)
     check_mesh(mesh)
     return mesh
 
@@ -144,6 +145,7 @@ def morph(
     Raises a ``UsdMorphError`` subclass for every problem with the inputs or the output;
     nothing is written unless every step succeeds.
     """
+    options = dict(locals())  # the arguments, passed on unchanged to _morph
     start, end = parse_frames(frames) if isinstance(frames, str) else (float(frames[0]), float(frames[1]))
     if end <= start:
         raise UsageError(f"--frames {start:g}:{end:g} must have START < END.")
@@ -163,11 +165,18 @@ def morph(
 
     schema.register()
     image_io.configure(threads)
+    with tempfile.TemporaryDirectory(prefix="usdmorph-") as scratch:
+        return _morph(**options, start=start, end=end, scratch=scratch)
+
+
+def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar, source_texture, target_texture,
+           source_colorspace, target_colorspace, uv_method, uv_blend, texture_size, frames, fps, fallback_keys,
+           material_interface, filter, half, force, debug_images, report, threads, start, end, scratch) -> MorphResult:
     timer = _Timer()
     stages: dict = {}
     with timer.step("read_meshes", f"reading {source} and {target}"):
-        src = _read_side("source", source, stages, source_prim, time, uv_primvar, source_texture, source_colorspace)
-        tgt = _read_side("target", target, stages, target_prim, time, uv_primvar, target_texture, target_colorspace)
+        src = _read_side("source", source, stages, source_prim, time, uv_primvar, source_texture, source_colorspace, scratch)
+        tgt = _read_side("target", target, stages, target_prim, time, uv_primvar, target_texture, target_colorspace, scratch)
         check_same_topology(src, tgt)
         converted, note = usd_read.convert_frame(tgt.points, tgt.up_axis, tgt.meters_per_unit, src.up_axis, src.meters_per_unit)
         tgt = MeshData(**{**tgt.__dict__, "points": converted, "conversion": note})

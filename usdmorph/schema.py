@@ -1,13 +1,19 @@
-"""Registers usdmorph's codeless schema (schemas/) with USD and applies TextureMorphAPI."""
+"""usdmorph's codeless schema (schemas/): registration with USD, and applying TextureMorphAPI.
+
+USD builds its schema registry once, the first time any stage or schema is used, and ignores
+plugins registered after that. ``import usdmorph`` therefore registers the plugin at once;
+authoring does not depend on it (the attribute types come from generatedSchema.usda itself),
+so a script that opened stages before importing usdmorph still writes the same stage.
+"""
 
 from __future__ import annotations
 
+import functools
 import os
 
 from pxr import Plug, Sdf, Usd
 
 API_NAME = "TextureMorphAPI"
-_registered = False
 
 
 def schema_dir() -> str:
@@ -17,27 +23,31 @@ def schema_dir() -> str:
     return os.path.dirname(os.path.abspath(schemas.__file__))
 
 
-def register() -> None:
-    """Register the plugin once per process, before any stage is opened."""
-    global _registered
-    if _registered:
-        return
+@functools.cache
+def register() -> bool:
+    """Register the plugin once per process. True when USD's schema registry knows the API
+    (False when the registry was built before this call; authoring still works)."""
     Plug.Registry().RegisterPlugins(schema_dir())
-    _registered = True
-    if Usd.SchemaRegistry().FindAppliedAPIPrimDefinition(API_NAME) is None:
-        raise RuntimeError(f"usdmorph's {API_NAME} schema did not register from {schema_dir()}")
+    return Usd.SchemaRegistry().FindAppliedAPIPrimDefinition(API_NAME) is not None
+
+
+@functools.cache
+def attribute_types() -> dict[str, Sdf.ValueTypeName]:
+    """Attribute name -> value type of TextureMorphAPI, read from generatedSchema.usda."""
+    layer = Sdf.Layer.OpenAsAnonymous(os.path.join(schema_dir(), "generatedSchema.usda"))
+    spec = layer.GetPrimAtPath("/" + API_NAME)
+    return {p.name: p.typeName for p in spec.properties}
 
 
 def apply_texture_morph_api(prim: Usd.Prim, values: dict[str, object]) -> None:
     """Apply TextureMorphAPI to ``prim`` and author ``values`` (property name -> value)."""
-    register()
-    prim.ApplyAPI(API_NAME)
-    definition = Usd.SchemaRegistry().FindAppliedAPIPrimDefinition(API_NAME)
+    types = attribute_types()
+    unknown = sorted(set(values) - set(types))
+    if unknown:
+        raise KeyError(f"{API_NAME} has no attribute {', '.join(unknown)}")
+    prim.AddAppliedSchema(API_NAME)
     for name, value in values.items():
-        prop = definition.GetAttributeDefinition(name)
-        if not prop:
-            raise KeyError(f"{API_NAME} has no attribute {name}")
-        attr = prim.CreateAttribute(name, prop.GetTypeName(), custom=False)
-        if prop.GetTypeName() == Sdf.ValueTypeNames.Asset and isinstance(value, str):
+        attr = prim.CreateAttribute(name, types[name], custom=False)
+        if types[name] == Sdf.ValueTypeNames.Asset and isinstance(value, str):
             value = Sdf.AssetPath(value)
         attr.Set(value)

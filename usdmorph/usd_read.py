@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from pxr import Sdf, Tf, Usd, UsdGeom, UsdShade
+from pxr import Ar, Sdf, Tf, Usd, UsdGeom, UsdShade
 
 from .errors import InputError, InputNotFoundError, UsageError, quote_path, safe_text
 from .model import MeshData, TextureRef, UVSet
@@ -165,7 +165,22 @@ def _asset(attr: Usd.Attribute) -> tuple[str, str]:
     return authored, resolved
 
 
-def find_texture(prim: Usd.Prim, where: str, role: str) -> TextureRef:
+def _extract_packaged(resolved: str, scratch: str, origin: str, flag: str) -> str:
+    """Copy a texture inside a package (``scene.usdz[tex.png]``) to ``scratch``, so the image
+    reader gets a plain file."""
+    asset = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(resolved))
+    if asset is None:
+        raise InputNotFoundError(f"texture {quote_path(resolved)} of {origin} cannot be read from its package; fix the package or pass {flag} FILE.")
+    inner = Ar.SplitPackageRelativePathInner(resolved)[1]
+    folder = os.path.join(scratch, str(len(os.listdir(scratch))))
+    os.makedirs(folder)
+    path = os.path.join(folder, os.path.basename(inner))
+    with open(path, "wb") as f:
+        f.write(bytes(asset.GetBuffer()))
+    return path
+
+
+def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = None) -> TextureRef:
     """The colour texture of the material bound to ``prim``: UsdPreviewSurface
     ``inputs:diffuseColor`` <- UsdUVTexture ``inputs:file``."""
     flag = f"--{role}-texture"
@@ -189,6 +204,8 @@ def find_texture(prim: Usd.Prim, where: str, role: str) -> TextureRef:
     if not file_input:
         raise InputError(f"{origin} of mesh {where} is not authored; pass {flag} FILE.")
     authored, resolved = _asset(file_input.GetAttr())
+    if resolved and scratch and Ar.IsPackageRelativePath(resolved):
+        resolved = _extract_packaged(resolved, scratch, origin, flag)
     if not resolved or not os.path.isfile(resolved):
         shown = f" (resolved to {quote_path(resolved)})" if resolved else ""
         raise InputNotFoundError(f"texture @{authored}@ of {origin}{shown} does not exist; fix the asset path or pass {flag} FILE.")
@@ -229,6 +246,7 @@ def read_mesh(
     uv_primvar: str = "st",
     texture_override: str | None = None,
     texture_color_space: str | None = None,
+    scratch: str | None = None,
 ) -> MeshData:
     """Read the mesh at ``prim`` (points at ``time``: default value, else first sample)."""
     mesh = UsdGeom.Mesh(prim)
@@ -250,7 +268,7 @@ def read_mesh(
         texture = TextureRef(resolved=texture_override, authored=texture_override, origin=f"--{role}-texture",
                              color_space=texture_color_space or "auto")
     else:
-        texture = find_texture(prim, where, role)
+        texture = find_texture(prim, where, role, scratch)
         if texture_color_space:
             texture = TextureRef(texture.resolved, texture.authored, texture.origin, texture.wrap, texture_color_space)
     return MeshData(

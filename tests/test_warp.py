@@ -1,0 +1,113 @@
+"""Raster and warp invariants, and fidelity against exact answers from analytic textures."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from builders import analytic, analytic_image, grid_mesh, similarity
+from fidelity import bilinear, interior_points, psnr
+from usdmorph.mesh import triangulate
+from usdmorph.model import UVSet
+from usdmorph.raster import rasterize, texel_centres
+from usdmorph.uvmap import build_shared_uv
+from usdmorph.warp import compute_coverage, warp_texture
+
+SQUARE = np.array([[[0, 0], [1, 0], [1, 1]], [[0, 0], [1, 1], [0, 1]]], dtype=float)
+
+
+def test_every_texel_of_a_covered_square_belongs_to_one_triangle():
+    tri_id, bary, inside = rasterize(SQUARE, 37, 23, ring=0)
+    assert inside.all() and set(np.unique(tri_id)) == {0, 1}
+    assert np.allclose(bary.sum(axis=-1), 1.0)
+    assert bary.min() >= -1e-9
+    # the barycentric point is the texel centre (thesis eq. 3.10)
+    pts = np.einsum("hwk,hwkc->hwc", bary, SQUARE[tri_id])
+    assert np.allclose(pts, texel_centres(37, 23))
+
+
+def test_ring_texels_take_the_closest_boundary_point():
+    tri = np.array([[[0.25, 0.25], [0.75, 0.25], [0.5, 0.75]]])
+    tri_id, bary, inside = rasterize(tri, 64, 64, ring=2.0)
+    ring = (tri_id >= 0) & ~inside
+    assert ring.any()
+    assert bary[ring].min() >= -1e-12 and np.allclose(bary[ring].sum(-1), 1.0)
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(st.integers(8, 96), st.integers(0, 10_000))
+def test_identity_warp_returns_the_input(size, seed):
+    img = np.random.default_rng(seed).random((size, size, 3), dtype=np.float32)
+    cov = compute_coverage(SQUARE, (size, size))
+    out = warp_texture(img, cov, SQUARE)
+    assert np.abs(out - img).max() < 1e-5
+
+
+@settings(max_examples=20, deadline=None, derandomize=True)
+@given(st.floats(-180, 180), st.floats(0.2, 1.0), st.floats(0.0, 1.0))
+def test_constant_texture_stays_constant_everywhere(angle, scale, value):
+    _p, counts, indices, base = grid_mesh(4, 4)
+    tris = triangulate(counts)
+    s = UVSet("st", similarity(base, angle, scale), indices.copy(), "vertex")
+    t = UVSet("st", similarity(base, -angle, 0.5), indices.copy(), "vertex")
+    shared = build_shared_uv(s, t, tris)
+    cov = compute_coverage(shared.corners()[tris.corners], (48, 48))
+    img = np.full((16, 16, 3), value, dtype=np.float32)
+    out = warp_texture(img, cov, s.corners()[tris.corners], wrap=("clamp", "clamp"))
+    assert np.allclose(out, value, atol=1e-6)  # gutter included: no black texel anywhere
+
+
+@pytest.mark.parametrize("mode,expected", [("repeat", 0.25), ("clamp", 0.75), ("mirror", 0.75), ("black", 0.0)])
+def test_wrap_modes_outside_the_unit_square(mode, expected):
+    # a texture whose left half is 0.25 and right half 0.75, read at s = 1.2 (past the right edge)
+    img = np.zeros((4, 8, 1), dtype=np.float32)
+    img[:, :4] = 0.25
+    img[:, 4:] = 0.75
+    cov = compute_coverage(SQUARE, (4, 4))
+    src = SQUARE * 0.1 + np.array([1.2, 0.45])  # the whole output reads near s = 1.2..1.3
+    out = warp_texture(img, cov, src, wrap=(mode, mode), filter="nearest")
+    assert np.allclose(out, expected)
+
+
+def _rotated_pair(size=256, n=16, src=(0.0, 0.8), tgt=(137.0, 0.6), mirror=False):
+    _p, counts, indices, base = grid_mesh(n, n)
+    tris = triangulate(counts)
+    s = UVSet("st", similarity(base, *src), indices.copy(), "vertex")
+    t = UVSet("st", similarity(base, tgt[0], tgt[1], mirror=mirror), indices.copy(), "vertex")
+    return s, t, tris
+
+
+@pytest.mark.parametrize("mirror", [False, True])
+def test_warped_texture_matches_the_exact_answer_at_interior_points(mirror):
+    """The warped source sampled at the shared st of a surface point equals the analytic
+    source texture at that point's original st (and the same for the target)."""
+    size = 256
+    s, t, tris = _rotated_pair(size, mirror=mirror)
+    shared = build_shared_uv(s, t, tris)
+    u_tri = shared.corners()[tris.corners]
+    cov = compute_coverage(u_tri, (size, size))
+    for uv, phase in ((s, 0.0), (t, 0.37)):
+        tri = uv.corners()[tris.corners]
+        warped = warp_texture(analytic_image(size, phase), cov, tri, wrap=("clamp", "clamp"))
+        at_shared, at_input = interior_points(u_tri, tri, 20000, seed=1)
+        got = bilinear(warped, at_shared)
+        exact = analytic(at_input, phase)
+        db = psnr(got, exact)
+        print(f"PSNR {'mirrored ' if mirror else ''}{phase}: {db:.1f} dB")
+        assert db > (45.0 if mirror else 55.0), db
+
+
+def test_bilinear_beats_the_thesis_nearest_copy():
+    size = 128
+    s, t, tris = _rotated_pair(size)
+    shared = build_shared_uv(s, t, tris)
+    u_tri = shared.corners()[tris.corners]
+    cov = compute_coverage(u_tri, (size, size))
+    tri = s.corners()[tris.corners]
+    at_shared, at_input = interior_points(u_tri, tri, 20000, seed=2)
+    exact = analytic(at_input)
+    scores = {}
+    for f in ("nearest", "bilinear"):
+        warped = warp_texture(analytic_image(size), cov, tri, filter=f, wrap=("clamp", "clamp"))
+        scores[f] = psnr(bilinear(warped, at_shared), exact)
+    assert scores["bilinear"] > scores["nearest"] + 6.0, scores
