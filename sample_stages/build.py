@@ -215,7 +215,7 @@ def build() -> None:
     peanut_y = np.stack([x * (1.3 - 0.5 * np.exp(-(y * 2.0) ** 2)), y * 1.6, z * (1.0 - 0.3 * np.exp(-(y * 2.0) ** 2))], axis=1)
     # author the target Z-up in centimetres: (x, y, z) Y-up metres -> (x, -z, y) * 100
     peanut_z_cm = np.stack([peanut_y[:, 0], -peanut_y[:, 2], peanut_y[:, 1]], axis=1) * 100.0
-    src_angle, src_scale, tgt_angle, tgt_scale = -15.0, 0.85, 200.0, 0.66
+    src_angle, src_scale, tgt_angle, tgt_scale = -15.0, 0.7, 200.0, 0.66
     write_side(folder, "blob.usda", "Blob", blob, counts, idx, similarity(uv, src_angle, src_scale), uv_idx, "blob.png")
     write_side(folder, "peanut.usda", "Peanut", peanut_z_cm, counts, idx, similarity(uv, tgt_angle, tgt_scale), uv_idx,
                "peanut.exr", up="Z", mpu=0.01)

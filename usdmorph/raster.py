@@ -144,16 +144,16 @@ def rasterize(tri_st: np.ndarray, width: int, height: int, ring: float = 2.0):
 
     tri_st : (t, 3, 2) float64, the triangles' corners in st.
     Returns ``(tri_id, bary, inside)``: tri_id (h, w) int32, -1 where no triangle is near;
-    bary (h, w, 3) float64, barycentric coordinates in that triangle (clamped to its boundary
+    bary (h, w, 3) float32, barycentric coordinates in that triangle (clamped to its boundary
     for ring texels); inside (h, w) bool, True where the texel centre lies in the triangle.
     """
     tri_px = uv_to_pixel(np.ascontiguousarray(tri_st, dtype=np.float64).reshape(-1, 2), width, height)
     tri_px = np.ascontiguousarray(tri_px.reshape(-1, 3, 2))
     tri_id = np.full((height, width), -1, dtype=np.int32)
-    bary = np.zeros((height, width, 3), dtype=np.float64)
+    bary = np.zeros((height, width, 3), dtype=np.float32)
     _cover(tri_px, height, width, tri_id, bary)
     inside = tri_id >= 0
     if ring > 0:
-        dist2 = np.where(inside, 0.0, np.inf)
+        dist2 = np.where(inside, np.float32(0.0), np.float32(np.inf)).astype(np.float32)
         _ring(tri_px, height, width, float(ring), tri_id, bary, dist2)
     return tri_id, bary, inside

@@ -25,7 +25,7 @@ _WRAP_CODE = {m: i for i, m in enumerate(WRAP_MODES)}
 class Coverage:
     """Where each output texel lands in the shared map (computed once, used for every texture).
 
-    tri_id (h, w) int32, -1 for gutter; bary (h, w, 3) float64; inside (h, w) bool;
+    tri_id (h, w) int32, -1 for gutter; bary (h, w, 3) float32; inside (h, w) bool;
     nearest (2, h, w) int index of the nearest texel with a triangle, for the gutter fill.
     """
 
