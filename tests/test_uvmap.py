@@ -104,3 +104,20 @@ def test_count_orientation_counts_the_minority():
     tri = np.array([[[0, 0], [1, 0], [0, 1]]] * 5 + [[[0, 0], [0, 1], [1, 0]]] * 2 + [[[0, 0], [1, 1], [2, 2]]], dtype=float)
     assert count_orientation(tri) == (2, 1)
     assert signed_areas(tri[:1])[0] == pytest.approx(0.5)
+
+
+def test_a_mirrored_island_is_not_a_fold_but_a_turned_triangle_inside_one_is():
+    ccw = [[0, 0], [1, 0], [0, 1]]
+    cw = [[0, 0], [0, 1], [1, 0]]
+    # island A: 3 ccw triangles sharing value 0; island B (mirrored): 2 cw triangles sharing value 10
+    tri = np.array([ccw, ccw, ccw, cw, cw], dtype=float)
+    values = np.array([[0, 1, 2], [0, 3, 4], [0, 5, 6], [10, 11, 12], [10, 13, 14]])
+    assert count_orientation(tri, values) == (0, 0)
+    assert count_orientation(tri) == (2, 0)  # as one island, the mirrored pair is the minority
+    tri[1] = cw  # turned over inside island A
+    assert count_orientation(tri, values) == (1, 0)
+
+
+def test_float32_noise_on_a_collapsed_triangle_is_degenerate_not_flipped():
+    tri = np.array([[[0, 0], [1, 0], [0, 1]], [[0.2, 0.2], [0.4, 0.4 + 1e-8], [0.6, 0.6]]], dtype=float)
+    assert count_orientation(tri) == (0, 1)

@@ -33,9 +33,10 @@ def configure(threads: int = 0) -> None:
     oiio.attribute("limits:imagesize_MB", MAX_IMAGE_MB)
     oiio.attribute("limits:resolution", MAX_RESOLUTION)
     oiio.attribute("limits:channels", MAX_CHANNELS)
-    if threads:
-        oiio.attribute("threads", int(threads))
-        oiio.attribute("exr_threads", int(threads))
+    n = int(threads) if threads else (os.cpu_count() or 1)
+    oiio.attribute("threads", n)
+    oiio.attribute("exr_threads", n)
+    OpenEXR.set_global_thread_count(n)  # its default is 0: compression on the calling thread
 
 
 def _oiio_error(inp=None) -> str:

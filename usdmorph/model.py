@@ -86,7 +86,7 @@ class SharedUV:
 
     values : (k, 2) float64 st.  corner_index : (c,) int64, like ``UVSet.corner_index``.
     rotation_degrees : the global rotation applied to the source map (thesis eq. 3.4-3.5).
-    flipped : triangles whose orientation is opposite to the map's dominant orientation.
+    flipped : triangles whose orientation is opposite to the rest of their UV island.
     degenerate : triangles of (near) zero area in the shared map.
     fit_scale, fit_offset : the similarity ``st' = st * scale + offset`` that fitted it in [0,1]².
     """

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .raster import uv_to_pixel
-from .uvmap import signed_areas
+from .uvmap import flipped_mask
 
 WIRE = np.array([0.0, 0.0, 0.0], dtype=np.float32)
 FLIPPED = np.array([1.0, 0.0, 0.0], dtype=np.float32)
@@ -18,14 +18,12 @@ def _resize_nearest(img: np.ndarray, size: int) -> np.ndarray:
     return img[ys][:, xs]
 
 
-def draw_uv_layout(texture: np.ndarray, tri_st: np.ndarray, size: int = 512) -> np.ndarray:
+def draw_uv_layout(texture: np.ndarray, tri_st: np.ndarray, size: int = 512, tri_values: np.ndarray | None = None) -> np.ndarray:
     """The UV triangles ``tri_st`` (t, 3, 2) drawn as a wireframe over ``texture`` (linear
-    float, any size), at ``size`` x ``size``. Triangles whose orientation is opposite to the
-    map's dominant one are drawn in red."""
+    float, any size), at ``size`` x ``size``. Triangles turned over inside their island
+    (``tri_values``: the UV value of each corner, see ``uvmap.count_orientation``) are red."""
     img = _resize_nearest(np.asarray(texture, dtype=np.float32)[..., :3], size).copy()
-    areas = signed_areas(tri_st)
-    dominant = 1.0 if areas.sum() >= 0 else -1.0
-    flipped = np.sign(areas) == -dominant
+    flipped = flipped_mask(tri_st, tri_values)
     px = uv_to_pixel(tri_st.reshape(-1, 2), size, size).reshape(-1, 3, 2)
     for mask, colour in ((~flipped, WIRE), (flipped, FLIPPED)):
         edges = np.concatenate([px[mask][:, [0, 1]], px[mask][:, [1, 2]], px[mask][:, [2, 0]]])

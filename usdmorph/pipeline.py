@@ -21,7 +21,7 @@ from .model import Image, MeshData, SharedUV
 from .pictures import draw_uv_layout, side_by_side
 from .usd_shade import ShadingPlan, fallback_key_times
 from .usd_write import StagePlan, verify_stage, write_stage
-from .uvmap import UV_METHODS, build_shared_uv
+from .uvmap import UV_METHODS, build_shared_uv, count_orientation
 from .warp import FILTERS, compute_coverage, warp_texture
 
 log = logging.getLogger("usdmorph")
@@ -189,10 +189,14 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     with timer.step("shared_uv", f"building the shared UV map ({uv_method}, blend {uv_blend:g})"):
         tris = triangulate(src.face_counts)
         shared = build_shared_uv(src.uv, tgt.uv, tris, blend=uv_blend, method=uv_method)
-    log.info("estimated rotation %.2f degrees; %d flipped, %d degenerate triangles in the shared map",
-             shared.rotation_degrees, shared.flipped, shared.degenerate)
-    if shared.flipped:
-        log.warning("the shared UV map has %d flipped triangles: the texture there will look smeared", shared.flipped)
+    input_maps = {role: count_orientation(m.uv.corners()[tris.corners], m.uv.corner_index[tris.corners]) for role, m in (("source", src), ("target", tgt))}
+    log.info("estimated rotation %.2f degrees; %d flipped, %d degenerate triangles in the shared map "
+             "(source map: %d flipped, %d degenerate; target map: %d, %d)",
+             shared.rotation_degrees, shared.flipped, shared.degenerate, *input_maps["source"], *input_maps["target"])
+    if shared.flipped > min(input_maps["source"][0], input_maps["target"][0]):
+        log.warning("the shared UV map has %d flipped triangles, more than the better input map (%d): the texture "
+                    "there will look smeared; the maps are likely cut differently or mirrored", shared.flipped,
+                    min(input_maps["source"][0], input_maps["target"][0]))
 
     size = texture_size or max(src_img.width, src_img.height, tgt_img.width, tgt_img.height)
     shared_tri = shared.corners()[tris.corners]
@@ -207,7 +211,8 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     out_dir = os.path.dirname(out_abs)
     keys = fallback_key_times(start, end, fallback_keys)
     names = {"source": "source_warped.exr", "target": "target_warped.exr"}
-    key_names = [f"blend_{k:02d}.exr" for k in range(len(keys))]
+    # the first and last keys are the warped textures themselves: only the inner ones are blended
+    key_names = [names["source"]] + [f"blend_{k:02d}.exr" for k in range(1, len(keys) - 1)] + [names["target"]]
     asset = commit.Staging.texture_asset
     provenance = {
         "usdmorph:source:layer": _rel(source, out_dir),
@@ -242,14 +247,14 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
         up_axis=src.up_axis, meters_per_unit=src.meters_per_unit, shading=shading, provenance=provenance,
     )
 
-    written = [os.path.join(out_dir, commit.texture_dir_name(output), n) for n in [*names.values(), *key_names]]
+    written = [os.path.join(out_dir, commit.texture_dir_name(output), n) for n in [*names.values(), *key_names[1:-1]]]
     with commit.Staging(output) as staging:
         with timer.step("write", f"writing {output} and {len(written)} EXRs"):
             tool = f"usdmorph {__version__}"
             for role, img in (("source", src_img), ("target", tgt_img)):
                 image_io.write_exr(staging.texture_path(names[role]), warped[role], half=half,
                                    metadata={"software": tool, "usdmorph:inputTexture": os.path.basename(img.path)})
-            for (_t, w), name in zip(keys, key_names):
+            for (_t, w), name in list(zip(keys, key_names))[1:-1]:
                 blend = (1.0 - w) * warped["source"] + w * warped["target"]  # thesis eq. 3.13
                 image_io.write_exr(staging.texture_path(name), blend, half=half,
                                    metadata={"software": tool, "usdmorph:blendWeight": f"{w:.6g}"})
@@ -272,6 +277,10 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
             "rotation_degrees": shared.rotation_degrees,
             "flipped_triangles": shared.flipped,
             "degenerate_triangles": shared.degenerate,
+            "source_map_flipped_triangles": input_maps["source"][0],
+            "source_map_degenerate_triangles": input_maps["source"][1],
+            "target_map_flipped_triangles": input_maps["target"][0],
+            "target_map_degenerate_triangles": input_maps["target"][1],
             "interpolation": shared.interpolation,
             "values": int(len(shared.values)),
             "fit_scale": shared.fit_scale,
@@ -314,11 +323,12 @@ def write_debug_images(folder: str, src: MeshData, tgt: MeshData, src_img: Image
     s_tri = src.uv.corners()[tris.corners]
     t_tri = tgt.uv.corners()[tris.corners]
     u_tri = shared.corners()[tris.corners]
+    s_val, t_val, u_val = (x[tris.corners] for x in (src.uv.corner_index, tgt.uv.corner_index, shared.corner_index))
     pics = {
-        "source_uv.png": draw_uv_layout(src_img.pixels, s_tri, size),
-        "target_uv.png": draw_uv_layout(tgt_img.pixels, t_tri, size),
-        "shared_uv_source.png": draw_uv_layout(warped["source"], u_tri, size),
-        "shared_uv_target.png": draw_uv_layout(warped["target"], u_tri, size),
+        "source_uv.png": draw_uv_layout(src_img.pixels, s_tri, size, s_val),
+        "target_uv.png": draw_uv_layout(tgt_img.pixels, t_tri, size, t_val),
+        "shared_uv_source.png": draw_uv_layout(warped["source"], u_tri, size, u_val),
+        "shared_uv_target.png": draw_uv_layout(warped["target"], u_tri, size, u_val),
     }
     pics["uv_maps.png"] = side_by_side([pics["source_uv.png"], pics["target_uv.png"], pics["shared_uv_source.png"], pics["shared_uv_target.png"]])
     written = []

@@ -64,19 +64,62 @@ def fit_unit_square(values: np.ndarray, margin: float) -> tuple[np.ndarray, floa
     return values * scale + offset, scale, (float(offset[0]), float(offset[1]))
 
 
-def count_orientation(tri_st: np.ndarray) -> tuple[int, int]:
+def islands(tri_values: np.ndarray) -> tuple[int, np.ndarray]:
+    """UV islands: triangles joined through shared UV values.
+
+    tri_values : (t, 3) int, the UV value index of each triangle corner.
+    Returns (count, (t,) island label of each triangle).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    t = len(tri_values)
+    if t == 0:
+        return 0, np.zeros(0, dtype=np.int64)
+    rows = np.repeat(np.arange(t), 3)
+    cols = t + tri_values.reshape(-1)
+    n = t + int(tri_values.max()) + 1
+    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(n, n))
+    _count, labels = connected_components(graph, directed=False)
+    tri_labels = labels[:t]
+    uniq, tri_labels = np.unique(tri_labels, return_inverse=True)
+    return len(uniq), tri_labels.reshape(-1)
+
+
+def count_orientation(tri_st: np.ndarray, tri_values: np.ndarray | None = None) -> tuple[int, int]:
+    """(flipped, degenerate) triangle counts of a map; see :func:`_orientation`."""
+    flipped, degenerate = _orientation(tri_st, tri_values)
+    return int(flipped.sum()), int(degenerate.sum())
+
+
+def flipped_mask(tri_st: np.ndarray, tri_values: np.ndarray | None = None) -> np.ndarray:
+    """(t,) bool: the triangles :func:`count_orientation` counts as flipped."""
+    return _orientation(tri_st, tri_values)[0]
+
+
+def _orientation(tri_st: np.ndarray, tri_values: np.ndarray | None):
     """(flipped, degenerate) triangles of a map.
 
-    Degenerate: |area| below 1e-9 of the median |area| (or exactly zero). Flipped: opposite in
-    sign to the map's dominant, area-weighted orientation.
+    Degenerate: twice the area at most 1e-6 of the longest edge squared plus two float32 ulps
+    (at 1.0) times the longest edge: UVs stored as float32 carry that much noise, so a smaller
+    area has no reliable sign. Flipped: opposite in sign
+    to the area-weighted orientation of the triangle's island (``tri_values`` gives the UV
+    value of each corner; without it, the whole map is one island). A mirrored island is not
+    a fold; a triangle turned over inside its island is.
     """
     areas = signed_areas(tri_st)
-    mag = np.abs(areas)
-    ref = float(np.median(mag)) if len(mag) else 0.0
-    degenerate = mag <= max(ref * 1e-9, 0.0)
-    dominant = 1.0 if areas.sum() >= 0 else -1.0
-    flipped = (~degenerate) & (np.sign(areas) != dominant)
-    return int(flipped.sum()), int(degenerate.sum())
+    edges = np.stack([tri_st[:, 1] - tri_st[:, 0], tri_st[:, 2] - tri_st[:, 1], tri_st[:, 0] - tri_st[:, 2]], axis=1)
+    longest2 = (edges**2).sum(axis=-1).max(axis=1) if len(tri_st) else np.zeros(0)
+    degenerate = 2.0 * np.abs(areas) <= 1e-6 * longest2 + 2.4e-7 * np.sqrt(longest2)
+    if tri_values is None:
+        labels = np.zeros(len(areas), dtype=np.int64)
+    else:
+        _n, labels = islands(tri_values)
+    weight = np.where(degenerate, 0.0, areas)
+    dominant = np.sign(np.bincount(labels, weights=weight, minlength=int(labels.max(initial=0)) + 1))
+    dominant[dominant == 0] = 1.0
+    flipped = (~degenerate) & (np.sign(areas) != dominant[labels])
+    return flipped, degenerate
 
 
 def shared_corner_index(source: UVSet, target: UVSet) -> tuple[np.ndarray, np.ndarray, str]:
@@ -122,7 +165,7 @@ def build_shared_uv(
             full[unused] = (1.0 - blend) * rotate_about_centre(source.values[unused], theta) + blend * target.values[unused]
         values, corner_index = full, order[corner_index]
     values, scale, offset = fit_unit_square(values, margin)
-    flipped, degenerate = count_orientation(values[corner_index][tris.corners])
+    flipped, degenerate = count_orientation(values[corner_index][tris.corners], corner_index[tris.corners])
     deg = float(np.degrees(theta))
     return SharedUV(
         values=values,
