@@ -210,6 +210,7 @@ def run_one(name, mode, work, size, out_root):
     from stage_checks import materialx_errors, validation_errors
     from usdmorph import image_io
 
+    os.makedirs(work, exist_ok=True)
     src, prim, tex, mesh = load_asset(name, work, size)
     split = 0
     if mode == "similar":

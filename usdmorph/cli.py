@@ -51,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--report", metavar="FILE.json", help="write what was read, the estimated rotation, flips, sizes and timings")
     g.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
     g.add_argument("--debug-images", metavar="DIR", help="write PNG pictures of the UV maps and warped textures")
-    g.add_argument("--threads", type=int, default=0, help="cap OpenImageIO's threads (default: all cores)")
+    g.add_argument("--threads", type=int, default=0, help="cap the threads of OpenImageIO, OpenEXR and the compiled kernels (default: all cores)")
     g.add_argument("-q", "--quiet", action="store_true", help="only errors on stderr")
     g.add_argument("-v", "--verbose", action="store_true", help="debug messages on stderr")
     g.add_argument("--traceback", action="store_true", help="show the Python traceback of an error (for developers)")

@@ -22,7 +22,7 @@ from .pictures import draw_uv_layout, side_by_side
 from .usd_shade import ShadingPlan, fallback_key_times
 from .usd_write import StagePlan, verify_stage, write_stage
 from .uvmap import UV_METHODS, build_shared_uv, count_orientation
-from .warp import FILTERS, compute_coverage, warp_texture
+from .warp import FILTERS, compute_coverage, set_threads, warp_texture
 
 log = logging.getLogger("usdmorph")
 
@@ -165,6 +165,7 @@ def morph(
 
     schema.register()
     image_io.configure(threads)
+    set_threads(threads)
     with tempfile.TemporaryDirectory(prefix="usdmorph-") as scratch:
         return _morph(**options, start=start, end=end, scratch=scratch)
 

@@ -43,6 +43,12 @@ class Coverage:
         return float(self.inside.mean())
 
 
+def set_threads(count: int) -> None:
+    """Cap the compiled kernels' thread pool (0: leave numba's default, all cores)."""
+    if count:
+        numba.set_num_threads(max(1, min(int(count), numba.config.NUMBA_NUM_THREADS)))
+
+
 def compute_coverage(shared_tri_st: np.ndarray, size: tuple[int, int], ring: float = 2.0) -> Coverage:
     """Rasterise the shared map once. ``size`` is (width, height)."""
     width, height = size
