@@ -17,10 +17,19 @@ API_NAME = "TextureMorphAPI"
 
 
 def schema_dir() -> str:
-    """The folder holding plugInfo.json: the installed ``usdmorph.schemas`` package."""
-    from . import schemas  # noqa: F401  (installed as a sub-package, see pyproject.toml)
+    """The folder holding plugInfo.json: the installed ``usdmorph.schemas`` package (see
+    pyproject.toml), or the repository's top-level ``schemas/`` when the package is imported
+    from a source checkout."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    for folder in (os.path.join(here, "schemas"), os.path.join(os.path.dirname(here), "schemas")):
+        if os.path.isfile(os.path.join(folder, "plugInfo.json")):
+            return folder
+    import importlib.util
 
-    return os.path.dirname(os.path.abspath(schemas.__file__))
+    spec = importlib.util.find_spec("usdmorph.schemas")
+    if spec is None or not spec.submodule_search_locations:
+        raise RuntimeError("usdmorph's schema files are missing; reinstall usdmorph")
+    return list(spec.submodule_search_locations)[0]
 
 
 @functools.cache
