@@ -192,9 +192,10 @@ def write_png8(path, img):
     image_io.write_png(path, img, linear=False)
 
 
-def build() -> None:
+def build(out: str = HERE) -> None:
+    """Write both pairs under ``out`` (default: this folder)."""
     # --- case 1: box -> sphere, 32 vertices / 60 faces, 256² ------------------------------
-    folder = os.path.join(HERE, "box_to_sphere")
+    folder = os.path.join(out, "box_to_sphere")
     os.makedirs(folder, exist_ok=True)
     pts, counts, idx, uv, uv_idx = latlong_sphere(rings=5, segments=6)
     assert len(pts) == 32 and len(counts) == 60
@@ -206,7 +207,7 @@ def build() -> None:
     image_io.write_exr(os.path.join(folder, "sphere.exr"), paint(256, tgt_angle, tgt_scale, "elephant"), half=True)
 
     # --- case 2: blob -> peanut, 242 vertices / 480 faces, 512² ------------------------------
-    folder = os.path.join(HERE, "blob_to_peanut")
+    folder = os.path.join(out, "blob_to_peanut")
     os.makedirs(folder, exist_ok=True)
     pts, counts, idx, uv, uv_idx = latlong_sphere(rings=12, segments=20)
     assert len(pts) == 242 and len(counts) == 480
@@ -224,5 +225,6 @@ def build() -> None:
 
 
 if __name__ == "__main__":
-    build()
-    print("sample stages written to", HERE)
+    target = sys.argv[1] if len(sys.argv) > 1 else HERE
+    build(target)
+    print("sample stages written to", target)

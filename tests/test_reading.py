@@ -139,7 +139,10 @@ def test_usdz_input(tmp_path, samples):
     usdz = str(tmp_path / "box.usdz")
     assert UsdUtils.CreateNewUsdzPackage(src, usdz)
     r = usdmorph.morph(usdz, os.path.join(samples, "box_to_sphere", "sphere.usda"), str(tmp_path / "m.usdc"))
-    assert "box.usdz[" in r.report["source"]["texture"]["file"] or r.report["source"]["texture"]["file"].endswith("box.png")
+    assert r.report["source"]["texture"]["file"].endswith("box.usdz[box.png]")
+    stage = Usd.Stage.Open(str(tmp_path / "m.usdc"))
+    mesh = next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))
+    assert mesh.GetAttribute("usdmorph:source:texture").Get().endswith("box.usdz[box.png]")
     assert zipfile.is_zipfile(usdz)
 
 

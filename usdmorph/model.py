@@ -43,6 +43,11 @@ class TextureRef:
     origin: str
     wrap: tuple[str, str] = ("repeat", "repeat")
     color_space: str = "auto"
+    identifier: str = ""  # what to call it in reports: the package path for a texture inside a .usdz
+
+    @property
+    def name(self) -> str:
+        return self.identifier or self.resolved
 
 
 @dataclass(frozen=True)

@@ -78,6 +78,13 @@ def _rel(path: str, start_dir: str) -> str:
         return os.path.abspath(path)
 
 
+def _rel_name(texture, start_dir: str) -> str:
+    """A texture's name for the record: relative to the output when it is a plain file."""
+    if texture.identifier and texture.identifier != texture.resolved:
+        return texture.identifier  # inside a package: 'scene.usdz[tex.png]'
+    return _rel(texture.resolved, start_dir)
+
+
 def _read_side(role: str, path: str, stages: dict, prim_path, time_code, uv_primvar, texture, color_space, scratch) -> MeshData:
     key = os.path.realpath(path)
     if key not in stages:
@@ -103,7 +110,7 @@ def _describe(mesh: MeshData, image: Image) -> dict:
         "meters_per_unit": mesh.meters_per_unit,
         "frame_conversion": mesh.conversion or "none",
         "texture": {
-            "file": image.path,
+            "file": mesh.texture.name if mesh.texture else image.path,
             "found_on": mesh.texture.origin if mesh.texture else "",
             "size": [image.width, image.height],
             "format": image.source_format,
@@ -218,10 +225,10 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     provenance = {
         "usdmorph:source:layer": _rel(source, out_dir),
         "usdmorph:source:primPath": src.prim_path,
-        "usdmorph:source:texture": _rel(src.texture.resolved, out_dir),
+        "usdmorph:source:texture": _rel_name(src.texture, out_dir),
         "usdmorph:target:layer": _rel(target, out_dir),
         "usdmorph:target:primPath": tgt.prim_path,
-        "usdmorph:target:texture": _rel(tgt.texture.resolved, out_dir),
+        "usdmorph:target:texture": _rel_name(tgt.texture, out_dir),
         "usdmorph:warped:sourceTexture": asset(output, names["source"]),
         "usdmorph:warped:targetTexture": asset(output, names["target"]),
         "usdmorph:uv:method": uv_method,

@@ -6,6 +6,7 @@ sees a pxr type.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 
 import numpy as np
@@ -204,6 +205,7 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
     if not file_input:
         raise InputError(f"{origin} of mesh {where} is not authored; pass {flag} FILE.")
     authored, resolved = _asset(file_input.GetAttr())
+    identifier = resolved
     if resolved and scratch and Ar.IsPackageRelativePath(resolved):
         resolved = _extract_packaged(resolved, scratch, origin, flag)
     if not resolved or not os.path.isfile(resolved):
@@ -217,7 +219,7 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
 
     wrap = (_WRAPS.get(_get("wrapS", "useMetadata"), "repeat"), _WRAPS.get(_get("wrapT", "useMetadata"), "repeat"))
     cs = _get("sourceColorSpace", "auto")
-    return TextureRef(resolved=resolved, authored=authored, origin=origin, wrap=wrap, color_space=cs)
+    return TextureRef(resolved=resolved, authored=authored, origin=origin, wrap=wrap, color_space=cs, identifier=identifier)
 
 
 def convert_frame(points: np.ndarray, from_up: str, from_mpu: float, to_up: str, to_mpu: float) -> tuple[np.ndarray, str]:
@@ -270,7 +272,7 @@ def read_mesh(
     else:
         texture = find_texture(prim, where, role, scratch)
         if texture_color_space:
-            texture = TextureRef(texture.resolved, texture.authored, texture.origin, texture.wrap, texture_color_space)
+            texture = dataclasses.replace(texture, color_space=texture_color_space)
     return MeshData(
         layer=path,
         prim_path=str(prim.GetPath()),
