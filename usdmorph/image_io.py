@@ -8,6 +8,7 @@ OpenImageIO. Paths given here are final staging paths: committing them is ``comm
 from __future__ import annotations
 
 import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import OpenEXR
@@ -125,14 +126,23 @@ def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = N
 
     No DateTime or host data is stamped, so equal pixels give equal bytes (faults.md R11).
     """
-    dtype = np.float16 if half else np.float32
-    data = np.ascontiguousarray(pixels, dtype=np.float32)
-    if half:
-        data = np.clip(data, -65504.0, 65504.0)
+    data = np.asarray(pixels, dtype=np.float32)
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     for key, value in sorted((metadata or {}).items()):
         header[key] = str(value)
-    channels = {name: np.ascontiguousarray(data[..., i].astype(dtype)) for i, name in enumerate("RGB")}
+
+    def plane(i: int) -> np.ndarray:
+        p = np.ascontiguousarray(data[..., i])
+        if not half:
+            return p
+        if p.size and (p.max() > 65504.0 or p.min() < -65504.0):
+            p = np.clip(p, -65504.0, 65504.0)  # beyond half's range: clamp, never inf
+        return p.astype(np.float16)
+
+    # numpy's float16 conversion releases the GIL: one plane per thread
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        planes = list(pool.map(plane, range(3)))
+    channels = dict(zip("RGB", planes))
     try:
         OpenEXR.File(header, channels).write(path)
     except Exception as exc:  # noqa: BLE001 - OpenEXR raises RuntimeError/OSError alike
@@ -154,6 +164,18 @@ def write_png(path: str, pixels: np.ndarray, linear: bool = True) -> None:
     out.close()
     if not ok:
         raise WriteError(f"cannot write {quote_path(path)}: {_oiio_error(out)}; check free space.")
+
+
+def verify_exr(path: str, size: tuple[int, int]) -> None:
+    """Re-open a written EXR and decode it whole: the file on disk is complete and of ``size``."""
+    inp = oiio.ImageInput.open(path)
+    ok = inp is not None and (inp.spec().width, inp.spec().height) == tuple(size)
+    if ok:
+        ok = inp.read_image(0, 0, 0, inp.spec().nchannels, "half") is not None
+    if inp is not None:
+        inp.close()
+    if not ok:
+        raise WriteError(f"written texture {quote_path(path)} does not read back complete; check the disk.")
 
 
 def image_size(path: str) -> tuple[int, int]:

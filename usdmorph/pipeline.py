@@ -268,6 +268,8 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
                                    metadata={"software": tool, "usdmorph:blendWeight": f"{w:.6g}"})
             write_stage(staging.stage_path, plan)
             verify_stage(staging.stage_path)
+            for name in os.listdir(staging.texture_dir):
+                image_io.verify_exr(staging.texture_path(name), (size, size))
             staging.commit()
     if debug_images:
         with timer.step("debug_images", f"writing pictures to {debug_images}"):
