@@ -68,3 +68,76 @@ def materialx_errors(stage: Usd.Stage) -> list[str]:
             elif o.GetTypeName() not in MTLX_TYPES.get(outputs[name], set()):
                 out.append(f"<{prim.GetPath()}>: output {name} is {o.GetTypeName()}, {sid} wants {outputs[name]}")
     return out
+
+
+def _source_of(inp):
+    sources = inp.GetConnectedSources()[0] if inp else []
+    return (UsdShade.Shader(sources[0].source.GetPrim()), sources[0].sourceName) if sources else (None, None)
+
+
+def morph_stage_errors(stage: Usd.Stage, source_points, target_points, start: float, end: float, keys: int = 5) -> list[str]:
+    """Every point of the output stage's contract (issue 2, section 6) as a list of problems."""
+    import numpy as np
+    from pxr import UsdGeom
+
+    errors = []
+
+    def need(cond, text):
+        if not cond:
+            errors.append(text)
+
+    default = stage.GetDefaultPrim()
+    need(bool(default), "no defaultPrim")
+    need((stage.GetStartTimeCode(), stage.GetEndTimeCode()) == (start, end), "start/end time codes")
+    meshes = [p for p in Usd.PrimRange(default) if p.IsA(UsdGeom.Mesh)] if default else []
+    need(len(meshes) == 1, f"{len(meshes)} meshes under the defaultPrim")
+    if len(meshes) != 1:
+        return errors
+    mesh = UsdGeom.Mesh(meshes[0])
+    pts = mesh.GetPointsAttr()
+    need(pts.GetNumTimeSamples() == 2, "points need exactly two samples")
+    need(np.allclose(pts.Get(start), source_points, atol=1e-5), "points at START are not the source's")
+    need(np.allclose(pts.Get(end), target_points, atol=1e-4 * max(1.0, float(np.abs(target_points).max()))), "points at END are not the target's")
+    mid = 0.5 * (start + end)
+    need(np.allclose(pts.Get(mid), 0.5 * (np.asarray(source_points) + np.asarray(target_points)), atol=1e-4 * max(1.0, float(np.abs(target_points).max()))),
+         "points halfway are not the blend")
+    need(list(mesh.GetExtentAttr().GetTimeSamples()) == list(pts.GetTimeSamples()), "extent not at every points sample")
+    pv = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("st")
+    need(pv and pv.GetTypeName() == Sdf.ValueTypeNames.TexCoord2fArray, "primvars:st is not texCoord2f[]")
+    need(pv and pv.GetInterpolation() in ("vertex", "faceVarying"), "st interpolation")
+    need(pv and pv.GetAttr().GetNumTimeSamples() == 0, "st is time-sampled")
+    need(mesh.GetPrim().HasAPI(UsdShade.MaterialBindingAPI), "no MaterialBindingAPI")
+    need("TextureMorphAPI" in mesh.GetPrim().GetAppliedSchemas(), "no TextureMorphAPI")
+    material = UsdShade.MaterialBindingAPI(mesh).GetDirectBinding().GetMaterial()
+    need(bool(material), "no bound material")
+    if not material:
+        return errors
+    surface, _ = _source_of(material.GetSurfaceOutput("mtlx"))
+    mix, _ = _source_of(surface.GetInput("diffuseColor")) if surface else (None, None)
+    need(mix is not None and mix.GetIdAttr().Get() == "ND_mix_color3", "mtlx surface is not fed by ND_mix_color3")
+    if mix is not None:
+        bg, _ = _source_of(mix.GetInput("bg"))
+        fg, _ = _source_of(mix.GetInput("fg"))
+        for image, name in ((bg, "source_warped.exr"), (fg, "target_warped.exr")):
+            need(image is not None and image.GetIdAttr().Get() == "ND_image_color3", "mix inputs are not ND_image_color3")
+            if image is not None:
+                f = image.GetInput("file").GetAttr()
+                need(f.Get().path.endswith(name) and f.Get().resolvedPath, f"{name} not referenced or not found")
+                need(bool(f.GetColorSpace()), f"no colorSpace on {name}")
+        w = mix.GetInput("mix")
+        weight_attr = w.GetAttr() if w.GetAttr().GetNumTimeSamples() else material.GetInput("morph_mix").GetAttr()
+        values = [weight_attr.Get(t) for t in np.linspace(start, end, 17)]
+        need(values[0] == 0.0 and values[-1] == 1.0 and all(b >= a for a, b in zip(values, values[1:])), "mix weight is not 0 -> 1, non-decreasing")
+    preview, _ = _source_of(material.GetSurfaceOutput())
+    need(preview is not None and preview.GetIdAttr().Get() == "UsdPreviewSurface", "no UsdPreviewSurface fallback")
+    if preview is not None:
+        tex, _ = _source_of(preview.GetInput("diffuseColor"))
+        need(tex is not None and tex.GetIdAttr().Get() == "UsdUVTexture", "fallback not fed by UsdUVTexture")
+        if tex is not None:
+            need(len(tex.GetInput("file").GetAttr().GetTimeSamples()) == keys, "fallback key count")
+            need(tex.GetInput("sourceColorSpace").Get() == "raw", "fallback sourceColorSpace")
+            reader, _ = _source_of(tex.GetInput("st"))
+            need(reader is not None and reader.GetIdAttr().Get() == "UsdPrimvarReader_float2", "fallback st reader")
+    errors += validation_errors(stage)
+    errors += materialx_errors(stage)
+    return errors

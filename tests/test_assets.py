@@ -28,6 +28,7 @@ def test_real_model_with_a_rotated_copy(model, tmp_path):
     assert row["rotation_deg"] == pytest.approx(150.0, abs=0.01)
     assert row["flipped"] <= min(row["input_flipped"]) and row["degenerate"] <= max(row["input_degenerate"])
     assert row["validator_errors"] == 0 and row["materialx_errors"] == 0
+    assert row["contract_errors"] == [], row
     assert row["agreement_mean_abs"] < 0.01, row
 
 
@@ -38,4 +39,5 @@ def test_real_model_with_an_xatlas_copy_runs_and_reports_its_folds(tmp_path):
     row = try_assets.run_one("teapot", "xatlas", str(tmp_path / "work"), 256, str(tmp_path / "out"))
     assert row["exit"] == 0, row
     assert row["validator_errors"] == 0 and row["materialx_errors"] == 0
+    assert row["contract_errors"] == [], row
     assert row["flipped"] >= 0 and row["triangles"] == 2472

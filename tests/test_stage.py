@@ -7,7 +7,7 @@ import pytest
 from pxr import Sdf, Usd, UsdGeom, UsdShade
 
 import usdmorph
-from stage_checks import materialx_errors, validation_errors
+from stage_checks import materialx_errors, morph_stage_errors, validation_errors
 from usdmorph import image_io
 
 CASES = {
@@ -225,3 +225,16 @@ def test_outputs_are_byte_identical_across_runs(tmp_path, samples):
         files = sorted(p for p in out.parent.rglob("*") if p.is_file())
         digests.append([(p.relative_to(out.parent).as_posix(), p.read_bytes()) for p in files])
     assert digests[0] == digests[1]
+
+
+def test_the_whole_contract_in_one_check(morphed):
+    """stage_checks.morph_stage_errors (used on the real models too) agrees with the tests above."""
+    name, src, tgt, _r, stage = morphed
+    _, smesh = _read(src)
+    tstage, tmesh = _read(tgt)
+    s = np.asarray(smesh.GetPointsAttr().Get(), float)
+    t = np.asarray(tmesh.GetPointsAttr().Get(), float)
+    if name == "blob_to_peanut":
+        t = np.stack([t[:, 0], t[:, 2], -t[:, 1]], axis=1) * 0.01
+    assert morph_stage_errors(stage, s, t, 1, 48) == []
+    assert morph_stage_errors(stage, s, s, 1, 48) == ["points at END are not the target's", "points halfway are not the blend"]

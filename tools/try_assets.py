@@ -207,7 +207,7 @@ def xatlas_copy(work, name, mesh, texture, size):
 def run_one(name, mode, work, size, out_root):
     from pxr import Usd
 
-    from stage_checks import materialx_errors, validation_errors
+    from stage_checks import materialx_errors, morph_stage_errors, validation_errors
     from usdmorph import image_io
 
     os.makedirs(work, exist_ok=True)
@@ -253,6 +253,7 @@ def run_one(name, mode, work, size, out_root):
         "quad_corners_split_by_xatlas": split,
         "agreement_psnr_db": round(10 * np.log10(1.0 / mse), 1) if mse > 0 else float("inf"),
         "agreement_mean_abs": round(float(np.abs(diff).mean()), 4),
+        "contract_errors": morph_stage_errors(stage, mesh[0], deform(mesh[0]), 1, 48),
         "validator_errors": len(validation_errors(stage)),
         "materialx_errors": len(materialx_errors(stage)),
     })
