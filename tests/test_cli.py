@@ -28,7 +28,10 @@ def test_cli_morphs_and_reports(tmp_path, samples, capsys):
     report = tmp_path / "report.json"
     code, stdout, err = run([*_box(samples), "-o", out, "--report", report, "--frames", "1:24", "--debug-images", tmp_path / "pics"], capsys)
     assert code == 0, err
-    assert out.is_file() and (tmp_path / "morph" / "box_to_sphere_textures" / "source_warped.exr").is_file()
+    assert out.is_file()
+    sets = os.listdir(tmp_path / "morph" / "box_to_sphere_textures")
+    assert len(sets) == 1 and (tmp_path / "morph" / "box_to_sphere_textures" / sets[0] / "source_warped.exr").is_file()
+    assert sorted(os.listdir(tmp_path / "morph")) == ["box_to_sphere.usdc", "box_to_sphere_textures"]  # no lock, no staging
     data = json.loads(report.read_text())
     assert data["shared_uv"]["rotation_degrees"] == pytest.approx(120.0, abs=1e-3)
     assert data["shared_uv"]["flipped_triangles"] == 0

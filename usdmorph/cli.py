@@ -12,8 +12,9 @@ import traceback
 from . import __version__
 from .errors import ExitCode, UsdMorphError, safe_text
 
-EPILOG = """exit codes: 0 ok, 64 usage, 65 bad input data, 66 missing input, 70 internal error,
-73 output cannot be created, 74 write failed, 130 interrupted, 143 terminated."""
+EPILOG = """exit codes: 0 ok, 33 input needs more memory than allowed, 64 usage, 65 bad input data,
+66 missing input, 70 internal error, 73 output cannot be created, 74 write failed, 75 output locked
+by another run, 130 interrupted, 143 terminated."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,8 +26,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("source", help="source USD layer (.usda/.usdc/.usd/.usdz)")
     p.add_argument("target", help="target USD layer (may be the same file as SOURCE)")
-    p.add_argument("-o", "--output", required=True, help="output stage (.usdc/.usda/.usd); textures go in <stem>_textures/ beside it")
+    p.add_argument("-o", "--output", required=True, help="output stage (.usdc/.usda/.usd); textures go in <stem>_textures/<set>/ beside it")
     p.add_argument("--force", action="store_true", help="replace an existing output")
+    p.add_argument("--wait-lock", type=float, default=0.0, metavar="S",
+                   help="wait up to S seconds for another run writing the same output (default: fail at once, exit 75)")
     g = p.add_argument_group("reading")
     g.add_argument("--source-prim", metavar="PATH", help="source mesh prim (default: the single Mesh under the defaultPrim)")
     g.add_argument("--target-prim", metavar="PATH", help="target mesh prim")
@@ -51,6 +54,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--report", metavar="FILE.json", help="write what was read, the estimated rotation, flips, sizes and timings")
     g.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
     g.add_argument("--debug-images", metavar="DIR", help="write PNG pictures of the UV maps and warped textures")
+    g.add_argument("--read-timeout", type=float, default=120.0, metavar="S",
+                   help="seconds the child process that reads the USD inputs may take (default 120)")
+    g.add_argument("--read-memory-mb", type=int, metavar="MB",
+                   help="address-space cap of that child process (default: half the machine's memory, 2-16 GiB)")
     g.add_argument("--threads", type=int, default=0, help="cap the threads of OpenImageIO, OpenEXR and the compiled kernels (default: all cores)")
     g.add_argument("-q", "--quiet", action="store_true", help="only errors on stderr")
     g.add_argument("-v", "--verbose", action="store_true", help="debug messages on stderr")
@@ -93,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
             frames=args.frames, fps=args.fps, fallback_keys=args.fallback_keys,
             material_interface=args.material_interface, filter=args.filter, half=args.half,
             force=args.force, debug_images=args.debug_images, report=args.report, threads=args.threads,
+            read_timeout=args.read_timeout, read_memory_mb=args.read_memory_mb, wait_lock=args.wait_lock,
         )
     except UsdMorphError as exc:
         if args.traceback:

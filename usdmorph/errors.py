@@ -13,12 +13,14 @@ class ExitCode(enum.IntEnum):
     """Documented exit statuses of the ``usdmorph`` command."""
 
     OK = 0
+    RESOURCES = 33  # an input needs more memory than the budget allows
     USAGE = 64  # EX_USAGE: bad command line (unknown option, bad value)
     DATA = 65  # EX_DATAERR: an input is malformed or unsuitable (topology, UVs, image)
     NO_INPUT = 66  # EX_NOINPUT: an input file, prim or texture does not exist
     SOFTWARE = 70  # EX_SOFTWARE: a bug in usdmorph; please report it with --traceback
     CANT_CREATE = 73  # EX_CANTCREAT: the output cannot be created (exists, is an input, no dir)
     IO = 74  # EX_IOERR: writing or verifying the output failed (disk full, I/O error)
+    LOCKED = 75  # EX_TEMPFAIL: another usdmorph is writing the same output; try again later
     INTERRUPTED = 130  # SIGINT
     TERMINATED = 143  # SIGTERM
 
@@ -65,6 +67,20 @@ class TopologyMismatchError(InputError):
     """The source and target meshes do not share one topology."""
 
     category = "topology mismatch"
+
+
+class ResourceError(UsdMorphError):
+    """An input needs more memory (or time) than allowed."""
+
+    exit_code = ExitCode.RESOURCES
+    category = "resources"
+
+
+class LockedError(UsdMorphError):
+    """Another run holds the output's lock."""
+
+    exit_code = ExitCode.LOCKED
+    category = "busy"
 
 
 class OutputError(UsdMorphError):

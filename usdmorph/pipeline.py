@@ -16,11 +16,13 @@ import numpy as np
 
 from . import __version__, commit, image_io, schema, usd_read
 from .errors import InputError, UsageError, quote_path
-from .mesh import check_mesh, check_same_topology, triangulate
+from .mesh import triangulate
+from .isolate import DEFAULT_TIMEOUT_S, run_isolated
 from .model import Image, MeshData, SharedUV
 from .pictures import draw_uv_layout, side_by_side
 from .usd_shade import ShadingPlan, fallback_key_times
-from .usd_write import StagePlan, verify_stage, write_stage
+from .usd_write import StagePlan, write_stage
+from .verify import verify_staged
 from .uvmap import UV_METHODS, build_shared_uv, count_orientation
 from .warp import FILTERS, compute_coverage, set_threads, warp_texture
 
@@ -85,18 +87,6 @@ def _rel_name(texture, start_dir: str) -> str:
     return _rel(texture.resolved, start_dir)
 
 
-def _read_side(role: str, path: str, stages: dict, prim_path, time_code, uv_primvar, texture, color_space, scratch) -> MeshData:
-    key = os.path.realpath(path)
-    if key not in stages:
-        stages[key] = usd_read.open_stage(path, role)
-    stage = stages[key]
-    prim = usd_read.find_mesh(stage, path, prim_path, role)
-    mesh = usd_read.read_mesh(stage, path, prim, role, time=time_code, uv_primvar=uv_primvar,
-                              texture_override=texture, texture_color_space=color_space, scratch=scratch)
-    check_mesh(mesh)
-    return mesh
-
-
 def _describe(mesh: MeshData, image: Image) -> dict:
     return {
         "layer": mesh.layer,
@@ -146,6 +136,10 @@ def morph(
     debug_images: str | None = None,
     report: str | None = None,
     threads: int = 0,
+    read_timeout: float = DEFAULT_TIMEOUT_S,
+    read_memory_mb: int | None = None,
+    wait_lock: float = 0.0,
+    isolate: bool = True,
 ) -> MorphResult:
     """Morph the mesh in ``source`` into the one in ``target`` and write the stage ``output``.
 
@@ -173,21 +167,40 @@ def morph(
     schema.register()
     image_io.configure(threads)
     set_threads(threads)
-    with tempfile.TemporaryDirectory(prefix="usdmorph-") as scratch:
-        return _morph(**options, start=start, end=end, scratch=scratch)
+    created = commit.ensure_parent(output)
+    done = False
+    try:
+        with commit.OutputLock(output, wait=wait_lock), tempfile.TemporaryDirectory(prefix="usdmorph-") as scratch:
+            # under the lock: what another run wrote meanwhile, and what a killed run left
+            commit.check_output(output, [source, target, source_texture or "", target_texture or ""], force)
+            for name in commit.remove_stale_staging(output):
+                log.info("removed %s, left by an interrupted run", name)
+            result = _morph(**options, start=start, end=end, scratch=scratch)
+            done = True
+            return result
+    finally:
+        if not done:
+            commit.remove_if_empty(created)
 
 
 def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar, source_texture, target_texture,
            source_colorspace, target_colorspace, uv_method, uv_blend, texture_size, frames, fps, fallback_keys,
-           material_interface, filter, half, force, debug_images, report, threads, start, end, scratch) -> MorphResult:
+           material_interface, filter, half, force, debug_images, report, threads, read_timeout, read_memory_mb,
+           wait_lock, isolate, start, end, scratch) -> MorphResult:
     timer = _Timer()
     stages: dict = {}
     with timer.step("read_meshes", f"reading {source} and {target}"):
-        src = _read_side("source", source, stages, source_prim, time, uv_primvar, source_texture, source_colorspace, scratch)
-        tgt = _read_side("target", target, stages, target_prim, time, uv_primvar, target_texture, target_colorspace, scratch)
-        check_same_topology(src, tgt)
-        converted, note = usd_read.convert_frame(tgt.points, tgt.up_axis, tgt.meters_per_unit, src.up_axis, src.meters_per_unit)
-        tgt = MeshData(**{**tgt.__dict__, "points": converted, "conversion": note})
+        kwargs = dict(source=source, target=target, source_prim=source_prim, target_prim=target_prim, time=time,
+                      uv_primvar=uv_primvar, source_texture=source_texture, target_texture=target_texture,
+                      source_colorspace=source_colorspace, target_colorspace=target_colorspace, scratch=scratch)
+        if isolate:
+            which = source if os.path.realpath(source) == os.path.realpath(target) else f"{source}' / '{target}"
+            src, tgt, notes = run_isolated("usdmorph.usd_read", "read_inputs", kwargs, what="reading",
+                                           path=which, timeout=read_timeout, memory_mb=read_memory_mb)
+        else:
+            src, tgt, notes = usd_read.read_inputs(**kwargs)
+    for note in notes:
+        log.warning("%s", note)
     commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], force)
 
     with timer.step("read_textures", "decoding textures"):
@@ -221,43 +234,12 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     names = {"source": "source_warped.exr", "target": "target_warped.exr"}
     # the first and last keys are the warped textures themselves: only the inner ones are blended
     key_names = [names["source"]] + [f"blend_{k:02d}.exr" for k in range(1, len(keys) - 1)] + [names["target"]]
-    asset = commit.Staging.texture_asset
-    provenance = {
-        "usdmorph:source:layer": _rel(source, out_dir),
-        "usdmorph:source:primPath": src.prim_path,
-        "usdmorph:source:texture": _rel_name(src.texture, out_dir),
-        "usdmorph:target:layer": _rel(target, out_dir),
-        "usdmorph:target:primPath": tgt.prim_path,
-        "usdmorph:target:texture": _rel_name(tgt.texture, out_dir),
-        "usdmorph:warped:sourceTexture": asset(output, names["source"]),
-        "usdmorph:warped:targetTexture": asset(output, names["target"]),
-        "usdmorph:uv:method": uv_method,
-        "usdmorph:uv:blend": float(uv_blend),
-        "usdmorph:uv:rotationDegrees": float(round(shared.rotation_degrees, 6)),
-        "usdmorph:uv:flippedTriangles": int(shared.flipped),
-        "usdmorph:version": __version__,
-    }
-    shading = ShadingPlan(
-        source_texture=asset(output, names["source"]),
-        target_texture=asset(output, names["target"]),
-        fallback_keys=tuple((t, w, asset(output, n)) for (t, w), n in zip(keys, key_names)),
-        start=start, end=end, material_interface=material_interface, uv_primvar=uv_primvar,
-    )
-    indexed = shared.interpolation == "faceVarying"
-    plan = StagePlan(
-        root_name=_prim_name(os.path.splitext(os.path.basename(output))[0]),
-        mesh_name=src.prim_path.rsplit("/", 1)[-1],
-        source_points=src.points, target_points=tgt.points,
-        face_counts=src.face_counts, face_indices=src.face_indices,
-        orientation=src.orientation, subdivision_scheme=src.subdivision_scheme,
-        st_values=shared.values, st_indices=shared.corner_index if indexed else None,
-        st_interpolation=shared.interpolation, start=start, end=end, fps=fps,
-        up_axis=src.up_axis, meters_per_unit=src.meters_per_unit, shading=shading, provenance=provenance,
-    )
-
-    written = [os.path.join(out_dir, commit.texture_dir_name(output), n) for n in [*names.values(), *key_names[1:-1]]]
+    texture_files = [*names.values(), *key_names[1:-1]]
+    bytes_per = 2 if half else 4
+    commit.check_free_space(output, len(texture_files) * size * size * 3 * bytes_per
+                            + 64 * (len(src.points) + len(src.face_indices)) + (1 << 20))
     with commit.Staging(output) as staging:
-        with timer.step("write", f"writing {output} and {len(written)} EXRs"):
+        with timer.step("write", f"writing {output} and {len(texture_files)} EXRs"):
             tool = f"usdmorph {__version__}"
             for role, img in (("source", src_img), ("target", tgt_img)):
                 image_io.write_exr(staging.texture_path(names[role]), warped[role], half=half,
@@ -266,11 +248,19 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
                 blend = (1.0 - w) * warped["source"] + w * warped["target"]  # thesis eq. 3.13
                 image_io.write_exr(staging.texture_path(name), blend, half=half,
                                    metadata={"software": tool, "usdmorph:blendWeight": f"{w:.6g}"})
+            folder = staging.seal_textures()
+            plan = _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
+                               uv_method, uv_blend, uv_primvar, material_interface)
             write_stage(staging.stage_path, plan)
-            verify_stage(staging.stage_path)
-            for name in os.listdir(staging.texture_dir):
-                image_io.verify_exr(staging.texture_path(name), (size, size))
-            staging.commit()
+        with timer.step("verify", "verifying the written files in a fresh process"):
+            staged = [os.path.join(staging.texture_dir, n) for n in texture_files]
+            check = dict(stage_path=staging.stage_path, textures=staged, size=(size, size))
+            if isolate:
+                run_isolated("usdmorph.verify", "verify_staged", check, what="verifying", path=output, timeout=read_timeout)
+            else:
+                verify_staged(**check)
+        staging.commit()
+    written = [os.path.join(out_dir, folder[2:], n) for n in texture_files]
     if debug_images:
         with timer.step("debug_images", f"writing pictures to {debug_images}"):
             write_debug_images(debug_images, src, tgt, src_img, tgt_img, shared, tris, warped)
@@ -307,6 +297,48 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     if report:
         _write_json(report, result_report)
     return MorphResult(output=output, textures=written, report=result_report, shared_uv=shared)
+
+
+def _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
+                uv_method, uv_blend, uv_primvar, material_interface) -> StagePlan:
+    """Everything the output stage holds; texture paths are relative to the output layer."""
+    out_dir = os.path.dirname(os.path.abspath(output))
+
+    def asset(name: str) -> str:
+        return f"{folder}/{name}"
+
+    provenance = {
+        "usdmorph:source:layer": _rel(src.layer, out_dir),
+        "usdmorph:source:primPath": src.prim_path,
+        "usdmorph:source:texture": _rel_name(src.texture, out_dir),
+        "usdmorph:target:layer": _rel(tgt.layer, out_dir),
+        "usdmorph:target:primPath": tgt.prim_path,
+        "usdmorph:target:texture": _rel_name(tgt.texture, out_dir),
+        "usdmorph:warped:sourceTexture": asset(names["source"]),
+        "usdmorph:warped:targetTexture": asset(names["target"]),
+        "usdmorph:uv:method": uv_method,
+        "usdmorph:uv:blend": float(uv_blend),
+        "usdmorph:uv:rotationDegrees": float(round(shared.rotation_degrees, 6)),
+        "usdmorph:uv:flippedTriangles": int(shared.flipped),
+        "usdmorph:version": __version__,
+    }
+    shading = ShadingPlan(
+        source_texture=asset(names["source"]),
+        target_texture=asset(names["target"]),
+        fallback_keys=tuple((t, w, asset(n)) for (t, w), n in zip(keys, key_names)),
+        start=start, end=end, material_interface=material_interface, uv_primvar=uv_primvar,
+    )
+    indexed = shared.interpolation == "faceVarying"
+    return StagePlan(
+        root_name=_prim_name(os.path.splitext(os.path.basename(output))[0]),
+        mesh_name=src.prim_path.rsplit("/", 1)[-1],
+        source_points=src.points, target_points=tgt.points,
+        face_counts=src.face_counts, face_indices=src.face_indices,
+        orientation=src.orientation, subdivision_scheme=src.subdivision_scheme,
+        st_values=shared.values, st_indices=shared.corner_index if indexed else None,
+        st_interpolation=shared.interpolation, start=start, end=end, fps=fps,
+        up_axis=src.up_axis, meters_per_unit=src.meters_per_unit, shading=shading, provenance=provenance,
+    )
 
 
 def _prim_name(stem: str) -> str:

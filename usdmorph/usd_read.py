@@ -10,9 +10,10 @@ import dataclasses
 import os
 
 import numpy as np
-from pxr import Ar, Sdf, Tf, Usd, UsdGeom, UsdShade
+from pxr import Ar, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdUtils
 
 from .errors import InputError, InputNotFoundError, UsageError, quote_path, safe_text
+from .mesh import check_mesh, check_same_topology
 from .model import MeshData, TextureRef, UVSet
 
 USD_EXTENSIONS = (".usda", ".usdc", ".usd", ".usdz")
@@ -30,8 +31,10 @@ def _tf_text(exc: Exception) -> str:
     return "; ".join(p for p in parts if p).replace("\n", " ") or safe_text(type(exc).__name__)
 
 
-def open_stage(path: str, role: str) -> Usd.Stage:
-    """Open ``path`` read-only with every layer detached from its file (faults.md R2)."""
+def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stage:
+    """Open ``path`` read-only with every layer detached from its file (faults.md R2).
+
+    USD's warnings while opening are collected into ``notes`` instead of printed (R8)."""
     if not os.path.exists(path):
         raise InputNotFoundError(f"{role} layer {quote_path(path)} does not exist; check the path.")
     if not os.path.isfile(path):
@@ -39,13 +42,34 @@ def open_stage(path: str, role: str) -> Usd.Stage:
     if os.path.splitext(path)[1].lower() not in USD_EXTENSIONS:
         raise InputError(f"{role} layer {quote_path(path)} is not a USD layer; pass a .usda, .usdc, .usd or .usdz file.")
     Sdf.Layer.SetDetachedLayerRules(Sdf.Layer.DetachedLayerRules().IncludeAll())
+    delegate = UsdUtils.CoalescingDiagnosticDelegate()
     try:
         stage = Usd.Stage.Open(os.path.abspath(path), Usd.Stage.LoadAll)
     except Tf.ErrorException as exc:
         raise InputError(f"{role} layer {quote_path(path)} cannot be opened: {_tf_text(exc)}; re-export it.") from None
+    finally:
+        for d in delegate.TakeUncoalescedDiagnostics():
+            if notes is not None:
+                notes.append(f"{role} layer {safe_text(path)}: {safe_text(d.commentary)}")
     if stage is None:
         raise InputError(f"{role} layer {quote_path(path)} cannot be opened; re-export it.")
     return stage
+
+
+def check_composition(stage: Usd.Stage, path: str, prim: Usd.Prim) -> None:
+    """Refuse composition errors (missing references, sublayers, cycles ...) that can change
+    ``prim``: errors at the prim, its ancestors (the pseudo-root for sublayers) or below it."""
+    target = prim.GetPath()
+    for error in stage.GetCompositionErrors():
+        try:
+            site = error.rootSite.path
+        except Exception:  # noqa: BLE001
+            site = Sdf.Path.absoluteRootPath
+        if target.HasPrefix(site) or site.HasPrefix(target):
+            raise InputError(
+                f"composition error in {quote_path(path)} affecting <{target}>: {safe_text(error)}; "
+                "fix or remove that reference, payload or sublayer."
+            )
 
 
 def _meshes(stage: Usd.Stage, root: Usd.Prim | None = None) -> list[Usd.Prim]:
@@ -220,6 +244,35 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
     wrap = (_WRAPS.get(_get("wrapS", "useMetadata"), "repeat"), _WRAPS.get(_get("wrapT", "useMetadata"), "repeat"))
     cs = _get("sourceColorSpace", "auto")
     return TextureRef(resolved=resolved, authored=authored, origin=origin, wrap=wrap, color_space=cs, identifier=identifier)
+
+
+def read_inputs(source: str, target: str, source_prim: str | None, target_prim: str | None,
+                time: float | None, uv_primvar: str, source_texture: str | None, target_texture: str | None,
+                source_colorspace: str | None, target_colorspace: str | None,
+                scratch: str | None) -> tuple[MeshData, MeshData, list[str]]:
+    """Open both layers, pick and check both meshes, and put the target into the source's frame.
+
+    Runs in a child process (see ``isolate.py``): only numpy data and notes come back."""
+    notes: list[str] = []
+    stages: dict[str, Usd.Stage] = {}
+    meshes = []
+    for role, path, prim_path, texture, space in (("source", source, source_prim, source_texture, source_colorspace),
+                                                  ("target", target, target_prim, target_texture, target_colorspace)):
+        key = os.path.realpath(path)
+        if key not in stages:
+            stages[key] = open_stage(path, role, notes)
+        stage = stages[key]
+        prim = find_mesh(stage, path, prim_path, role)
+        check_composition(stage, path, prim)
+        mesh = read_mesh(stage, path, prim, role, time=time, uv_primvar=uv_primvar,
+                         texture_override=texture, texture_color_space=space, scratch=scratch)
+        check_mesh(mesh)
+        meshes.append(mesh)
+    src, tgt = meshes
+    check_same_topology(src, tgt)
+    converted, note = convert_frame(tgt.points, tgt.up_axis, tgt.meters_per_unit, src.up_axis, src.meters_per_unit)
+    tgt = dataclasses.replace(tgt, points=converted, conversion=note)
+    return src, tgt, notes
 
 
 def convert_frame(points: np.ndarray, from_up: str, from_mpu: float, to_up: str, to_mpu: float) -> tuple[np.ndarray, str]:

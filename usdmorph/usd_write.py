@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, Vt
+from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdUtils, Vt
 
 from . import schema
 from .errors import WriteError, quote_path
@@ -83,12 +83,18 @@ def author_stage(stage: Usd.Stage, plan: StagePlan) -> Usd.Prim:
 def write_stage(path: str, plan: StagePlan) -> None:
     """Write the stage to ``path`` (a staging path: committing it is ``commit.py``'s job)."""
     schema.register()
-    layer = Sdf.Layer.CreateNew(path)
-    if layer is None:
-        raise WriteError(f"cannot create {quote_path(path)}; check the folder is writable.")
-    stage = Usd.Stage.Open(layer)
-    author_stage(stage, plan)
-    if not layer.Save():
+    try:
+        layer = Sdf.Layer.CreateNew(path)
+        if layer is None:
+            raise WriteError(f"cannot create {quote_path(path)}; check the folder is writable.")
+        stage = Usd.Stage.Open(layer)
+        author_stage(stage, plan)
+        saved = layer.Save()
+    except Tf.ErrorException as exc:
+        # USD reports a full disk as a 'corrupt, possibly truncated' file or 'Could not close'
+        raise WriteError(f"writing {quote_path(path)} failed ({_tf_text(exc)}); the disk may be full or the file "
+                         "size limited. The previous output is unchanged.") from None
+    if not saved:
         raise WriteError(f"cannot write {quote_path(path)}; check free space and permissions.")
     del stage
 
@@ -106,3 +112,14 @@ def verify_stage(path: str, expect_samples: int = 2) -> None:
     meshes = [p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
     if len(meshes) != 1 or UsdGeom.Mesh(meshes[0]).GetPointsAttr().GetNumTimeSamples() != expect_samples:
         raise WriteError(f"written stage {quote_path(path)} is incomplete on read-back; check the disk.")
+    _layers, _assets, unresolved = UsdUtils.ComputeAllDependencies(path)
+    if unresolved:
+        raise WriteError(f"written stage {quote_path(path)} names files that are not there ({', '.join(unresolved[:3])}); "
+                         "check the disk.")
+
+
+def _tf_text(exc: Exception) -> str:
+    from .errors import safe_text
+
+    parts = [safe_text(getattr(a, "commentary", a)) for a in getattr(exc, "args", ())]
+    return "; ".join(p for p in parts if p).replace("\n", " ") or type(exc).__name__
