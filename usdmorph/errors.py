@@ -97,6 +97,13 @@ class WriteError(UsdMorphError):
     category = "write failed"
 
 
+def library_text(value: object, limit: int = 300) -> str:
+    """Library error text for a one-line message: decoded safely, on one line, and cut at
+    ``limit`` characters (a parser may echo a whole 100 KB line back)."""
+    text = " ".join(safe_text(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def safe_text(value: object) -> str:
     """Return ``str(value)`` without ever raising (library error text may not decode).
 

@@ -14,7 +14,7 @@ import numpy as np
 import OpenEXR
 import OpenImageIO as oiio
 
-from .errors import InputError, InputNotFoundError, WriteError, quote_path, safe_text
+from .errors import InputError, InputNotFoundError, ResourceError, WriteError, library_text, quote_path, safe_text
 from .model import Image
 
 #: decoded-image budget per texture; 16k x 16k RGBA float is 4 GiB
@@ -46,7 +46,7 @@ def _oiio_error(inp=None) -> str:
         text = inp.geterror() if inp is not None else oiio.geterror()
     except Exception:  # noqa: BLE001 - faults.md D3: the error text itself may not decode
         text = ""
-    return safe_text(text).strip().replace("\n", " ") or "(no detail from OpenImageIO)"
+    return library_text(text) or "(no detail from OpenImageIO)"
 
 
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
@@ -60,14 +60,34 @@ def linear_to_srgb(c: np.ndarray) -> np.ndarray:
     return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1.0 / 2.4) - 0.055).astype(np.float32)
 
 
-def _to_rgb(pixels: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
-    """Select colour channels by name; greyscale (Y or one channel) becomes RGB."""
-    upper = [n.split(".")[-1].upper() for n in names]
+SUPPORTED = "EXR, PNG, JPEG, TIFF, TGA, BMP or HDR"
+_MAGIC = ((b"\x89PNG", "png", "a PNG image"), (b"v/1\x01", "openexr", "an OpenEXR image"), (b"\xff\xd8\xff", "jpeg", "a JPEG image"),
+          (b"II*\x00", "tiff", "a TIFF image"), (b"MM\x00*", "tiff", "a TIFF image"), (b"PXR-USDC", "", "a USD crate"))
+
+
+def _sniff(path: str) -> str:
+    """' (its bytes are a PNG image)' when the content is not what the extension says."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(8)
+    except OSError:
+        return ""
+    expected = _FORMAT_BY_EXTENSION.get(os.path.splitext(path)[1].lower())
+    for magic, fmt, kind in _MAGIC:
+        if head.startswith(magic):
+            return f" (its bytes are {kind})" if fmt != expected else ""
+    return ""
+
+
+def _to_rgb(pixels: np.ndarray, names: tuple[str, ...], where: str) -> np.ndarray:
+    """Select colour channels by name; greyscale (Y, or one channel, + alpha) becomes RGB."""
+    upper = [n.upper() for n in names]
     if all(c in upper for c in "RGB"):
         return pixels[..., [upper.index("R"), upper.index("G"), upper.index("B")]]
-    if len(names) <= 2:  # Y or Y,A
+    if len(names) <= 2 and upper[0] in ("Y", "R", "L", "GRAY", "GREY", "I"):
         return np.repeat(pixels[..., :1], 3, axis=2)
-    return pixels[..., :3]
+    raise InputError(f"texture {where} has channels {', '.join(names)} and no R, G, B or Y; "
+                     "write the colour as R, G, B (e.g. oiiotool --ch).")
 
 
 def read_texture(path: str, origin: str = "", color_space: str = "auto") -> Image:
@@ -80,11 +100,17 @@ def read_texture(path: str, origin: str = "", color_space: str = "auto") -> Imag
     where = quote_path(path) + (f" (from {origin})" if origin else "")
     if not os.path.isfile(path):
         raise InputNotFoundError(f"texture {where} does not exist; fix the asset path or pass --source-texture/--target-texture.")
+    if os.path.getsize(path) == 0:
+        raise InputError(f"texture {where} is empty (0 bytes); the copy is incomplete or the export failed.")
     inp = oiio.ImageInput.open(path)
     if inp is None:
-        raise InputError(f"texture {where} cannot be read: {_oiio_error()}; convert it to EXR, PNG, TIFF or JPEG.")
+        raise InputError(f"texture {where} cannot be read{_sniff(path)}: {_oiio_error()}; convert it to one of {SUPPORTED}.")
     try:
         spec = inp.spec()
+        needed_mb = spec.width * spec.height * spec.nchannels * 4 / 2**20
+        if needed_mb > MAX_IMAGE_MB:
+            raise ResourceError(f"texture {where} is {spec.width}x{spec.height} with {spec.nchannels} channels, "
+                                f"{needed_mb:.0f} MiB decoded, over the {MAX_IMAGE_MB} MiB limit; downsize it first.")
         fmt = inp.format_name()
         expected = _FORMAT_BY_EXTENSION.get(os.path.splitext(path)[1].lower())
         if expected and fmt != expected:
@@ -106,7 +132,7 @@ def read_texture(path: str, origin: str = "", color_space: str = "auto") -> Imag
         pixels = full
     if not np.all(np.isfinite(pixels)):
         pixels = np.nan_to_num(pixels, nan=0.0, posinf=65504.0, neginf=-65504.0)
-    rgb = np.ascontiguousarray(_to_rgb(pixels, tuple(spec.channelnames)))
+    rgb = np.ascontiguousarray(_to_rgb(pixels, tuple(spec.channelnames), where))
     is_integer = spec.format.basetype in (oiio.UINT8, oiio.UINT16, oiio.INT8, oiio.INT16)
     mode = color_space.lower()
     if mode == "auto":

@@ -78,3 +78,28 @@ def check_mesh(mesh: MeshData) -> None:
     if not np.all(np.isfinite(uv.values)):
         k = int(np.nonzero(~np.all(np.isfinite(uv.values), axis=1))[0][0])
         raise InputError(f"mesh {where} primvars:{uv.name} value {k} is not finite; fix the UVs.")
+    check_uv_area(mesh, where)
+
+
+#: fail when more than this share of the surface has UV triangles of no area
+MAX_COLLAPSED_SURFACE = 0.5
+
+
+def check_uv_area(mesh: MeshData, where: str) -> None:
+    """Refuse a UV map that collapses most of the surface to nothing (all UVs equal, say):
+    no texel would be left to carry its texture. Some zero-area UV triangles are common
+    (slivers along seams) and are merely skipped by the warp."""
+    tris = triangulate(mesh.face_counts).corners
+    p = mesh.points[mesh.face_indices[tris]]
+    area3d = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    st = mesh.uv.corners()[tris]
+    a = st[:, 1] - st[:, 0]
+    b = st[:, 2] - st[:, 0]
+    area_uv = 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+    scale = max(float(np.abs(st).max()) if st.size else 1.0, 1e-30)
+    collapsed = area_uv <= 1e-12 * scale * scale
+    total = float(area3d.sum())
+    share = float(area3d[collapsed].sum()) / total if total > 0 else float(collapsed.mean() if len(collapsed) else 0)
+    if share > MAX_COLLAPSED_SURFACE:
+        raise InputError(f"mesh {where} primvars:{mesh.uv.name} gives {share:.0%} of the surface no UV area "
+                         "(collapsed UVs); unwrap the mesh or pass another --uv-primvar.")

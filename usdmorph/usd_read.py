@@ -12,7 +12,7 @@ import os
 import numpy as np
 from pxr import Ar, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdUtils
 
-from .errors import InputError, InputNotFoundError, UsageError, quote_path, safe_text
+from .errors import InputError, InputNotFoundError, UsageError, library_text, quote_path, safe_text
 from .mesh import check_mesh, check_same_topology
 from .model import MeshData, TextureRef, UVSet
 
@@ -21,14 +21,14 @@ _WRAPS = {"repeat": "repeat", "clamp": "clamp", "mirror": "mirror", "black": "bl
 
 
 def _tf_text(exc: Exception) -> str:
-    """Tf.ErrorException text without ever raising (faults.md R4/D3)."""
+    """Tf.ErrorException text without ever raising (faults.md R4/D3), cut to one short line."""
     parts = []
     for arg in getattr(exc, "args", ()):
         try:
             parts.append(safe_text(getattr(arg, "commentary", arg)))
         except Exception:  # noqa: BLE001
             parts.append("(error text undecodable)")
-    return "; ".join(p for p in parts if p).replace("\n", " ") or safe_text(type(exc).__name__)
+    return library_text("; ".join(p for p in parts if p) or type(exc).__name__)
 
 
 def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stage:
@@ -36,17 +36,23 @@ def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stag
 
     USD's warnings while opening are collected into ``notes`` instead of printed (R8)."""
     if not os.path.exists(path):
-        raise InputNotFoundError(f"{role} layer {quote_path(path)} does not exist; check the path.")
+        raise InputNotFoundError(f"{role} layer {quote_path(path)} does not exist; check the path or the mount.")
     if not os.path.isfile(path):
-        raise InputError(f"{role} layer {quote_path(path)} is not a file; pass a .usda, .usdc, .usd or .usdz layer.")
+        raise InputNotFoundError(f"{role} layer {quote_path(path)} is not a file; pass a .usda, .usdc, .usd or .usdz layer.")
+    if not os.access(path, os.R_OK):
+        raise InputNotFoundError(f"{role} layer {quote_path(path)} cannot be read (permission denied); fix its permissions.")
     if os.path.splitext(path)[1].lower() not in USD_EXTENSIONS:
         raise InputError(f"{role} layer {quote_path(path)} is not a USD layer; pass a .usda, .usdc, .usd or .usdz file.")
+    if os.path.getsize(path) == 0:
+        raise InputError(f"{role} layer {quote_path(path)} is empty (0 bytes); the copy is incomplete or the export failed.")
     Sdf.Layer.SetDetachedLayerRules(Sdf.Layer.DetachedLayerRules().IncludeAll())
     delegate = UsdUtils.CoalescingDiagnosticDelegate()
     try:
         stage = Usd.Stage.Open(os.path.abspath(path), Usd.Stage.LoadAll)
     except Tf.ErrorException as exc:
-        raise InputError(f"{role} layer {quote_path(path)} cannot be opened: {_tf_text(exc)}; re-export it.") from None
+        text = _tf_text(exc)
+        hint = " The file looks truncated (an incomplete copy?)." if "truncated" in text else ""
+        raise InputError(f"{role} layer {quote_path(path)} cannot be opened{_sniff(path)}: {text}.{hint} Re-export it.") from None
     finally:
         for d in delegate.TakeUncoalescedDiagnostics():
             if notes is not None:
@@ -54,6 +60,25 @@ def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stag
     if stage is None:
         raise InputError(f"{role} layer {quote_path(path)} cannot be opened; re-export it.")
     return stage
+
+
+_MAGIC = ((b"PXR-USDC", "a usdc crate"), (b"#usda", "usda text"), (b"\x89PNG", "a PNG image"), (b"PK\x03\x04", "a zip/usdz archive"),
+          (b"v/1\x01", "an OpenEXR image"), (b"\xff\xd8\xff", "a JPEG image"))
+
+
+def _sniff(path: str) -> str:
+    """' (its bytes are a PNG image)' when the content does not match the extension."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(8)
+    except OSError:
+        return ""
+    ext = os.path.splitext(path)[1].lower()
+    for magic, kind in _MAGIC:
+        if head.startswith(magic):
+            expected = {".usdc": "a usdc crate", ".usda": "usda text", ".usdz": "a zip/usdz archive"}.get(ext)
+            return f" (its bytes are {kind})" if expected and expected != kind else ""
+    return " (its bytes are not USD)" if ext in (".usda", ".usdc", ".usdz") else ""
 
 
 def check_composition(stage: Usd.Stage, path: str, prim: Usd.Prim) -> None:
@@ -67,7 +92,7 @@ def check_composition(stage: Usd.Stage, path: str, prim: Usd.Prim) -> None:
             site = Sdf.Path.absoluteRootPath
         if target.HasPrefix(site) or site.HasPrefix(target):
             raise InputError(
-                f"composition error in {quote_path(path)} affecting <{target}>: {safe_text(error)}; "
+                f"composition error in {quote_path(path)} affecting <{target}>: {library_text(error)}; "
                 "fix or remove that reference, payload or sublayer."
             )
 
@@ -94,6 +119,9 @@ def find_mesh(stage: Usd.Stage, path: str, prim_path: str | None, role: str) -> 
         if not prim or not prim.IsValid():
             meshes = _meshes(stage)
             hint = f"meshes there: {_list(meshes)}" if meshes else "it has no meshes"
+            variants = _variant_hint(stage, Sdf.Path(prim_path))
+            if variants:
+                hint += f"; it may be in an unselected variant ({variants}): select it in the layer"
             raise InputNotFoundError(f"no prim at <{prim_path}> in {quote_path(path)}; {hint}. Pass one with {flag}.")
         if not prim.IsA(UsdGeom.Mesh):
             meshes = _meshes(stage, prim) or _meshes(stage)
@@ -117,6 +145,20 @@ def find_mesh(stage: Usd.Stage, path: str, prim_path: str | None, role: str) -> 
     raise InputError(f"{role} layer {quote_path(path)} holds {len(candidates)} meshes: {_list(candidates)}; choose one with {flag}.")
 
 
+def _variant_hint(stage: Usd.Stage, path: Sdf.Path) -> str:
+    """The variant sets on the existing ancestors of ``path``, with their selections."""
+    out = []
+    for ancestor in path.GetPrefixes():
+        prim = stage.GetPrimAtPath(ancestor)
+        if not prim:
+            break
+        vsets = prim.GetVariantSets()
+        for name in vsets.GetNames():
+            vs = vsets.GetVariantSet(name)
+            out.append(f"<{ancestor}> {name} = {vs.GetVariantSelection() or '(none)'} of {', '.join(vs.GetVariantNames())}")
+    return "; ".join(out)
+
+
 def _time_for(attr: Usd.Attribute, time: float | None) -> tuple[Usd.TimeCode, str]:
     if time is not None:
         return Usd.TimeCode(time), f"{time:g}"
@@ -132,7 +174,17 @@ def _array(attr: Usd.Attribute, time: Usd.TimeCode, dtype, where: str, what: str
     value = attr.Get(time)
     if value is None:
         raise InputError(f"mesh {where} has no {what} value at that time; author {attr.GetName()}.")
-    return np.asarray(value, dtype=dtype)
+    try:
+        return np.asarray(value, dtype=dtype)
+    except (TypeError, ValueError):
+        raise InputError(f"mesh {where} {attr.GetName()} holds {attr.GetTypeName()} values that are not numbers; "
+                         "fix the mesh's export.") from None
+
+
+def _authored_type(attr: Usd.Attribute) -> Sdf.ValueTypeName:
+    """The type the strongest opinion was written with (GetTypeName gives the schema's)."""
+    stack = attr.GetPropertyStack(Usd.TimeCode.Default())
+    return stack[0].typeName if stack else attr.GetTypeName()
 
 
 def _read_uv(prim: Usd.Prim, name: str, time: Usd.TimeCode, face_indices: np.ndarray, n_points: int, where: str) -> UVSet:
@@ -234,7 +286,8 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
         resolved = _extract_packaged(resolved, scratch, origin, flag)
     if not resolved or not os.path.isfile(resolved):
         shown = f" (resolved to {quote_path(resolved)})" if resolved else ""
-        raise InputNotFoundError(f"texture @{authored}@ of {origin}{shown} does not exist; fix the asset path or pass {flag} FILE.")
+        raise InputNotFoundError(f"texture @{authored}@ of {origin} (mesh {where}){shown} does not exist; "
+                                 f"fix the asset path or pass {flag} FILE.")
 
     def _get(name: str, default: str) -> str:
         inp = tex.GetInput(name)
@@ -265,7 +318,7 @@ def read_inputs(source: str, target: str, source_prim: str | None, target_prim: 
         prim = find_mesh(stage, path, prim_path, role)
         check_composition(stage, path, prim)
         mesh = read_mesh(stage, path, prim, role, time=time, uv_primvar=uv_primvar,
-                         texture_override=texture, texture_color_space=space, scratch=scratch)
+                         texture_override=texture, texture_color_space=space, scratch=scratch, notes=notes)
         check_mesh(mesh)
         meshes.append(mesh)
     src, tgt = meshes
@@ -302,11 +355,23 @@ def read_mesh(
     texture_override: str | None = None,
     texture_color_space: str | None = None,
     scratch: str | None = None,
+    notes: list[str] | None = None,
 ) -> MeshData:
     """Read the mesh at ``prim`` (points at ``time``: default value, else first sample)."""
     mesh = UsdGeom.Mesh(prim)
     where = f"{quote_path(path)} <{prim.GetPath()}>"
     points_attr = mesh.GetPointsAttr()
+    for attr, wanted in ((mesh.GetFaceVertexCountsAttr(), Sdf.ValueTypeNames.IntArray),
+                         (mesh.GetFaceVertexIndicesAttr(), Sdf.ValueTypeNames.IntArray)):
+        if attr.HasAuthoredValue() and _authored_type(attr) != wanted:
+            raise InputError(f"mesh {where} {attr.GetName()} is {_authored_type(attr)}, USD wants {wanted}; fix the mesh's export.")
+    points_type = _authored_type(points_attr)
+    if points_attr.HasAuthoredValue() and points_type not in (
+            Sdf.ValueTypeNames.Point3fArray, Sdf.ValueTypeNames.Float3Array, Sdf.ValueTypeNames.Vector3fArray):
+        if points_type not in (Sdf.ValueTypeNames.Point3dArray, Sdf.ValueTypeNames.Double3Array):
+            raise InputError(f"mesh {where} points is {points_type}, USD wants point3f[]; fix the mesh's export.")
+        if notes is not None:
+            notes.append(f"mesh {where} points is {points_type}, not point3f[]: read as doubles, written as floats")
     tc, time_text = _time_for(points_attr, time)
     points = _array(points_attr, tc, np.float64, where, "points").reshape(-1, 3)
     counts = _array(mesh.GetFaceVertexCountsAttr(), tc, np.int64, where, "faceVertexCounts").reshape(-1)
