@@ -7,14 +7,16 @@ OpenImageIO. Paths given here are final staging paths: committing them is ``comm
 
 from __future__ import annotations
 
+import contextlib
 import os
+import tempfile
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import OpenEXR
 import OpenImageIO as oiio
 
-from .errors import InputError, InputNotFoundError, ResourceError, WriteError, library_text, quote_path, safe_text
+from .errors import InputError, InputNotFoundError, ResourceError, UsdMorphError, WriteError, library_text, quote_path, safe_text
 from .model import Image
 
 #: decoded-image budget per texture; 16k x 16k RGBA float is 4 GiB
@@ -90,7 +92,38 @@ def _to_rgb(pixels: np.ndarray, names: tuple[str, ...], where: str) -> np.ndarra
                      "write the colour as R, G, B (e.g. oiiotool --ch).")
 
 
+@contextlib.contextmanager
+def _library_stderr():
+    """Catch what C libraries print on fd 2 while decoding (libpng writes 'libpng error: ...'
+    there itself); yields a list that receives the lines."""
+    lines: list[str] = []
+    try:
+        saved = os.dup(2)
+    except OSError:
+        yield lines
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            lines.extend(ln for ln in tmp.read(65536).decode("utf-8", "replace").splitlines() if ln.strip())
+
+
 def read_texture(path: str, origin: str = "", color_space: str = "auto") -> Image:
+    with _library_stderr() as printed:
+        try:
+            return _read_texture(path, origin, color_space)
+        except UsdMorphError as exc:
+            if printed and "libpng" not in exc.message:
+                exc.args = (exc.message.rstrip(".") + f" ({library_text(printed[-1], 120)}).",)
+            raise
+
+
+def _read_texture(path: str, origin: str = "", color_space: str = "auto") -> Image:
     """Decode a whole texture to (h, w, 3) float32 scene-linear.
 
     ``color_space``: "auto" (8- and 16-bit integer images are sRGB, float images linear),

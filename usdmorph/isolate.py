@@ -7,14 +7,16 @@ space, runs one function of usdmorph and sends back its result or its ``UsdMorph
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import multiprocessing
 import os
 import signal
+import tempfile
 import time
 import traceback
 
-from .errors import InputError, ResourceError, UsdMorphError, quote_path, safe_text
+from .errors import InputError, ResourceError, UsdMorphError, library_text, quote_path, safe_text
 
 DEFAULT_TIMEOUT_S = 120.0
 
@@ -28,7 +30,12 @@ def default_memory_mb() -> int:
     return int(max(2048, min(16384, total // 2)))
 
 
-def _child(conn, module: str, func: str, kwargs: dict, memory_mb: int) -> None:
+def _child(conn, module: str, func: str, kwargs: dict, memory_mb: int, stderr_path: str) -> None:
+    # what the libraries print (USD's crash reports, libpng's complaints) goes to a file the
+    # parent reads, not onto the user's terminal
+    fd = os.open(stderr_path, os.O_WRONLY | os.O_APPEND)
+    os.dup2(fd, 2)
+    os.close(fd)
     try:
         if memory_mb:
             import resource
@@ -72,9 +79,28 @@ def run_isolated(module: str, func: str, kwargs: dict, *, what: str, path: str,
     memory_mb = default_memory_mb() if memory_mb is None else memory_mb
     ctx = multiprocessing.get_context("spawn")
     receiver, sender = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child, args=(sender, module, func, kwargs, memory_mb), daemon=True)
-    proc.start()
-    sender.close()
+    err_fd, err_path = tempfile.mkstemp(prefix="usdmorph-child-", suffix=".log")
+    os.close(err_fd)
+    proc = ctx.Process(target=_child, args=(sender, module, func, kwargs, memory_mb, err_path), daemon=True)
+    try:
+        proc.start()
+        sender.close()
+        return _wait(proc, receiver, what=what, path=path, timeout=timeout, memory_mb=memory_mb, err_path=err_path)
+    finally:
+        with contextlib.suppress(OSError):
+            os.remove(err_path)
+
+
+def _last_words(err_path: str) -> str:
+    try:
+        with open(err_path, "rb") as f:
+            lines = [ln for ln in f.read()[-4096:].decode("utf-8", "replace").splitlines() if ln.strip()]
+    except OSError:
+        return ""
+    return f" (its last words: {library_text(lines[-1], 160)})" if lines else ""
+
+
+def _wait(proc, receiver, *, what, path, timeout, memory_mb, err_path):
     deadline = time.monotonic() + timeout
     message = None
     try:
@@ -108,8 +134,8 @@ def run_isolated(module: str, func: str, kwargs: dict, *, what: str, path: str,
             )
         if code is not None and code < 0:
             raise InputError(
-                f"{what} {quote_path(path)} crashed the USD library ({_signal_name(code)}); the file is corrupt or was "
-                "changed while it was read. Re-export it, or check it with usdchecker."
+                f"{what} {quote_path(path)} crashed the USD library ({_signal_name(code)}){_last_words(err_path)}; the file "
+                "is corrupt or was changed while it was read. Re-export it, or check it with usdchecker."
             )
         raise InputError(f"{what} {quote_path(path)} stopped unexpectedly (exit {code}); re-export the file.")
     kind, value = message

@@ -55,8 +55,12 @@ def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stag
         raise InputError(f"{role} layer {quote_path(path)} cannot be opened{_sniff(path)}: {text}.{hint} Re-export it.") from None
     finally:
         for d in delegate.TakeUncoalescedDiagnostics():
+            try:
+                text = library_text(d.commentary)
+            except Exception:  # noqa: BLE001 - faults.md D3: the text itself may not decode
+                text = "(a warning whose text does not decode)"
             if notes is not None:
-                notes.append(f"{role} layer {safe_text(path)}: {safe_text(d.commentary)}")
+                notes.append(f"{role} layer {safe_text(path)}: {text}")
     if stage is None:
         raise InputError(f"{role} layer {quote_path(path)} cannot be opened; re-export it.")
     return stage
@@ -315,10 +319,13 @@ def read_inputs(source: str, target: str, source_prim: str | None, target_prim: 
         if key not in stages:
             stages[key] = open_stage(path, role, notes)
         stage = stages[key]
-        prim = find_mesh(stage, path, prim_path, role)
-        check_composition(stage, path, prim)
-        mesh = read_mesh(stage, path, prim, role, time=time, uv_primvar=uv_primvar,
-                         texture_override=texture, texture_color_space=space, scratch=scratch, notes=notes)
+        try:
+            prim = find_mesh(stage, path, prim_path, role)
+            check_composition(stage, path, prim)
+            mesh = read_mesh(stage, path, prim, role, time=time, uv_primvar=uv_primvar,
+                             texture_override=texture, texture_color_space=space, scratch=scratch, notes=notes)
+        except Tf.ErrorException as exc:  # values of a crate are decoded lazily: damage shows here
+            raise InputError(f"{role} layer {quote_path(path)} is damaged: {_tf_text(exc)}; re-export it.") from None
         check_mesh(mesh)
         meshes.append(mesh)
     src, tgt = meshes
