@@ -61,6 +61,12 @@ def _child(conn, module: str, func: str, kwargs: dict, memory_mb: int, stderr_pa
     conn.close()
 
 
+def _child_failure(exc: UsdMorphError) -> UsdMorphError:
+    """Mark an error as the child's crash or timeout (not its own verdict on the input)."""
+    exc.child_failure = True
+    return exc
+
+
 def _signal_name(code: int) -> str:
     try:
         return signal.Signals(-code).name
@@ -107,10 +113,10 @@ def _wait(proc, receiver, *, what, path, timeout, memory_mb, err_path):
         while message is None:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
-                raise InputError(
+                raise _child_failure(InputError(
                     f"{what} {quote_path(path)} did not finish within {timeout:g} s and was stopped; the file may be "
                     "corrupt or hostile (e.g. nested without end). Re-export it, or raise --read-timeout if it is just large."
-                )
+                ))
             if receiver.poll(min(remaining, 0.5)):
                 try:
                     message = receiver.recv()
@@ -133,10 +139,10 @@ def _wait(proc, receiver, *, what, path, timeout, memory_mb, err_path):
                 f"give it more with --read-memory-mb (now {memory_mb}) or free memory on this machine."
             )
         if code is not None and code < 0:
-            raise InputError(
+            raise _child_failure(InputError(
                 f"{what} {quote_path(path)} crashed the USD library ({_signal_name(code)}){_last_words(err_path)}; the file "
                 "is corrupt or was changed while it was read. Re-export it, or check it with usdchecker."
-            )
+            ))
         raise InputError(f"{what} {quote_path(path)} stopped unexpectedly (exit {code}); re-export the file.")
     kind, value = message
     if kind == "ok":

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import __version__, commit, image_io, schema, usd_read
-from .errors import InputError, UsageError, quote_path
+from .errors import InputError, UsageError, UsdMorphError, quote_path
 from .mesh import triangulate
 from .isolate import DEFAULT_TIMEOUT_S, run_isolated
 from .model import Image, MeshData, SharedUV
@@ -85,6 +85,28 @@ def _rel_name(texture, start_dir: str) -> str:
     if texture.identifier and texture.identifier != texture.resolved:
         return texture.identifier  # inside a package: 'scene.usdz[tex.png]'
     return _rel(texture.resolved, start_dir)
+
+
+def _read_isolated(kwargs: dict, timeout: float, memory_mb: int | None):
+    """Read both inputs in a child; when it crashes or hangs on two different files, read the
+    source alone once more, so the message names the file that did it."""
+    source, target = kwargs["source"], kwargs["target"]
+    same = os.path.realpath(source) == os.path.realpath(target)
+    which = source if same else f"{source}' and '{target}"
+    try:
+        return run_isolated("usdmorph.usd_read", "read_inputs", kwargs, what="reading", path=which,
+                            timeout=timeout, memory_mb=memory_mb)
+    except UsdMorphError as exc:
+        if same or not getattr(exc, "child_failure", False):
+            raise
+        first = exc
+    probe = dict(kwargs, target=source, target_prim=kwargs["source_prim"], target_texture=kwargs["source_texture"])
+    try:
+        run_isolated("usdmorph.usd_read", "read_inputs", probe, what="reading", path=source, timeout=timeout, memory_mb=memory_mb)
+    except UsdMorphError as exc:
+        if getattr(exc, "child_failure", False):
+            raise exc from None
+    raise type(first)(first.message.replace(f"'{which}'", quote_path(target))) from None
 
 
 def _describe(mesh: MeshData, image: Image) -> dict:
@@ -194,9 +216,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
                       uv_primvar=uv_primvar, source_texture=source_texture, target_texture=target_texture,
                       source_colorspace=source_colorspace, target_colorspace=target_colorspace, scratch=scratch)
         if isolate:
-            which = source if os.path.realpath(source) == os.path.realpath(target) else f"{source}' / '{target}"
-            src, tgt, notes = run_isolated("usdmorph.usd_read", "read_inputs", kwargs, what="reading",
-                                           path=which, timeout=read_timeout, memory_mb=read_memory_mb)
+            src, tgt, notes = _read_isolated(kwargs, read_timeout, read_memory_mb)
         else:
             src, tgt, notes = usd_read.read_inputs(**kwargs)
     for note in notes:

@@ -188,7 +188,12 @@ def _array(attr: Usd.Attribute, time: Usd.TimeCode, dtype, where: str, what: str
 def _authored_type(attr: Usd.Attribute) -> Sdf.ValueTypeName:
     """The type the strongest opinion was written with (GetTypeName gives the schema's)."""
     stack = attr.GetPropertyStack(Usd.TimeCode.Default())
-    return stack[0].typeName if stack else attr.GetTypeName()
+    if not stack:
+        return attr.GetTypeName()
+    type_name = getattr(stack[0], "typeName", None)  # a damaged layer can hold a relationship here
+    if type_name is None:
+        raise InputError(f"<{attr.GetPath()}> is authored as a relationship, not an attribute; the layer is damaged.")
+    return type_name
 
 
 def _read_uv(prim: Usd.Prim, name: str, time: Usd.TimeCode, face_indices: np.ndarray, n_points: int, where: str) -> UVSet:
@@ -316,16 +321,23 @@ def read_inputs(source: str, target: str, source_prim: str | None, target_prim: 
     for role, path, prim_path, texture, space in (("source", source, source_prim, source_texture, source_colorspace),
                                                   ("target", target, target_prim, target_texture, target_colorspace)):
         key = os.path.realpath(path)
-        if key not in stages:
-            stages[key] = open_stage(path, role, notes)
-        stage = stages[key]
         try:
+            if key not in stages:
+                stages[key] = open_stage(path, role, notes)
+            stage = stages[key]
             prim = find_mesh(stage, path, prim_path, role)
             check_composition(stage, path, prim)
             mesh = read_mesh(stage, path, prim, role, time=time, uv_primvar=uv_primvar,
                              texture_override=texture, texture_color_space=space, scratch=scratch, notes=notes)
         except Tf.ErrorException as exc:  # values of a crate are decoded lazily: damage shows here
             raise InputError(f"{role} layer {quote_path(path)} is damaged: {_tf_text(exc)}; re-export it.") from None
+        except UnicodeDecodeError:  # a name, token or string whose bytes are not UTF-8
+            raise InputError(f"{role} layer {quote_path(path)} is damaged: it holds text that is not UTF-8; re-export it.") from None
+        except (TypeError, ValueError, AttributeError, OverflowError) as exc:
+            # found by fuzzing: corrupt layers that open but hold values of impossible types
+            # (an unregistered value type, a relationship where an attribute belongs)
+            raise InputError(f"{role} layer {quote_path(path)} is damaged: it holds data of the wrong kind "
+                             f"({type(exc).__name__}: {library_text(exc, 120)}); re-export it.") from None
         check_mesh(mesh)
         meshes.append(mesh)
     src, tgt = meshes
