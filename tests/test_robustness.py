@@ -118,17 +118,18 @@ def test_a_file_size_limit_fails_with_74_and_keeps_the_previous_output(tmp_path)
     assert campaigns.strays(str(out)) == [] and campaigns.orphans(str(out)) == 0
 
 
-def test_sigterm_cleans_up_and_exits_143(tmp_path):
+@pytest.mark.parametrize("sig,code,word", [(signal.SIGTERM, 143, "terminated"), (signal.SIGINT, 130, "interrupted")])
+def test_a_signal_cleans_up_and_exits_with_its_code(tmp_path, sig, code, word):
     out = tmp_path / "m.usdc"
     proc = subprocess.Popen([sys.executable, "-m", "usdmorph", *campaigns.SAMPLE, "-o", str(out), "--texture-size", "4096"],
                             stderr=subprocess.PIPE, text=True)
     for line in proc.stderr:
         if "warping" in line:
             break
-    proc.send_signal(signal.SIGTERM)
+    proc.send_signal(sig)
     _rest = proc.stderr.read()
-    assert proc.wait(timeout=60) == 143, _rest
-    assert "terminated" in _rest
+    assert proc.wait(timeout=60) == code, _rest
+    assert word in _rest
     assert not out.exists() and os.listdir(tmp_path) == []
 
 
@@ -143,3 +144,12 @@ def test_concurrent_writers_give_exactly_one_complete_result():
     assert figures["3"]["mixed_or_corrupt"] == 0 and figures["3"]["strays"] == 0, figures
     assert set(figures["3"]["exit_codes"]) <= {"0", "75"}, figures
     assert figures["after_killed_holder_exit"] == 0
+
+
+def test_a_reader_starved_of_memory_is_exit_33_not_a_crash(tmp_path, capsys):
+    """faults.md C4: USD segfaults or raises under a tight address-space limit; either way the
+    parent reports it."""
+    code, _o, err = run([*BOX, "-o", tmp_path / "m.usdc", "--read-memory-mb", "400"], capsys)
+    assert code in (33, 65), err
+    assert "box.usda" in err and "Traceback" not in err
+    assert not (tmp_path / "m.usdc").exists()

@@ -66,8 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-class _Terminated(Exception):
-    pass
+class _Terminated(BaseException):
+    """SIGTERM, raised like KeyboardInterrupt: a BaseException, so that no ``except Exception``
+    on the way (logging's own handler among them) swallows it before the cleanup runs."""
 
 
 def _on_sigterm(signum, frame):  # noqa: ARG001
