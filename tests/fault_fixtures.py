@@ -216,6 +216,8 @@ def cases() -> list[Case]:
     add(Case("U34 point counts differ", _mesh_case(lambda f: f.update(points=np.vstack([f["points"], [[9, 9, 9]]]), uv_values=np.vstack([f["uv_values"], [[0.1, 0.1]]])),
                                                    ["b.usda", "17 points", "16 points"]), 65))
     add(Case("U34 indices differ", _mesh_case(lambda f: f.update(indices=np.roll(f["indices"], 1)), ["b.usda", "face 0 is"]), 65))
+    add(Case("metersPerUnit zero", _source_case(lambda s: _edit(s, "metersPerUnit = 1", "metersPerUnit = 0"), ["metersPerUnit 0"]), 65))
+    add(Case("upAxis X", _source_case(lambda s: _edit(s, 'upAxis = "Y"', 'upAxis = "X"'), ["upAxis"]), 65))
     # --- UVs (V) ---------------------------------------------------------------------------
     add(Case("V1 no st", _source_case(_rename_st, ["</Box/Mesh>", "no primvars:st", "UVMap", "--uv-primvar"]), 65))
     add(Case("V1 named primvar missing", lambda d: ([*_box(d), "-o", _out(d), "--uv-primvar", "uv2"], ["box.usda", "</Box/Mesh>", "no primvars:uv2"]), 65))

@@ -410,6 +410,13 @@ def read_mesh(
         texture = find_texture(prim, where, role, scratch)
         if texture_color_space:
             texture = dataclasses.replace(texture, color_space=texture_color_space)
+    meters_per_unit = float(UsdGeom.GetStageMetersPerUnit(stage))
+    if not (np.isfinite(meters_per_unit) and meters_per_unit > 0):  # found by fuzzing: 0 divides
+        raise InputError(f"{role} layer {quote_path(path)} has metersPerUnit {meters_per_unit:g}; set a positive value "
+                         "(1 for metres, 0.01 for centimetres).")
+    up_axis = str(UsdGeom.GetStageUpAxis(stage))
+    if up_axis not in ("Y", "Z"):
+        raise InputError(f"{role} layer {quote_path(path)} has upAxis {up_axis!r}; set \"Y\" or \"Z\".")
     return MeshData(
         layer=path,
         prim_path=str(prim.GetPath()),
@@ -420,7 +427,7 @@ def read_mesh(
         subdivision_scheme=str(mesh.GetSubdivisionSchemeAttr().Get() or "catmullClark"),
         uv=uv,
         texture=texture,
-        up_axis=str(UsdGeom.GetStageUpAxis(stage)),
-        meters_per_unit=float(UsdGeom.GetStageMetersPerUnit(stage)),
+        up_axis=up_axis,
+        meters_per_unit=meters_per_unit,
         time=time_text,
     )
