@@ -153,3 +153,19 @@ def test_a_reader_starved_of_memory_is_exit_33_not_a_crash(tmp_path, capsys):
     assert code in (33, 65), err
     assert "box.usda" in err and "Traceback" not in err
     assert not (tmp_path / "m.usdc").exists()
+
+
+def test_a_script_without_a_main_guard_can_call_morph(tmp_path):
+    """The reader's child is a fresh interpreter: it must not re-run the caller's script (as
+    multiprocessing's spawn would)."""
+    script = tmp_path / "td.py"
+    out = tmp_path / "m.usdc"
+    script.write_text(
+        "import usdmorph\n"
+        f"print('run', flush=True)\n"
+        f"r = usdmorph.morph({BOX[0]!r}, {BOX[1]!r}, {str(out)!r})\n"
+        "print(round(r.report['shared_uv']['rotation_degrees'], 3))\n"
+    )
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["run", "120.0"]  # the script ran exactly once
