@@ -17,6 +17,7 @@ import OpenEXR
 import OpenImageIO as oiio
 
 from .errors import InputError, InputNotFoundError, ResourceError, UsdMorphError, WriteError, library_text, quote_path, safe_text
+from .magic import mismatch
 from .model import Image
 
 #: decoded-image budget per texture; 16k x 16k RGBA float is 4 GiB
@@ -63,22 +64,9 @@ def linear_to_srgb(c: np.ndarray) -> np.ndarray:
 
 
 SUPPORTED = "EXR, PNG, JPEG, TIFF, TGA, BMP or HDR"
-_MAGIC = ((b"\x89PNG", "png", "a PNG image"), (b"v/1\x01", "openexr", "an OpenEXR image"), (b"\xff\xd8\xff", "jpeg", "a JPEG image"),
-          (b"II*\x00", "tiff", "a TIFF image"), (b"MM\x00*", "tiff", "a TIFF image"), (b"PXR-USDC", "", "a USD crate"))
-
-
 def _sniff(path: str) -> str:
     """' (its bytes are a PNG image)' when the content is not what the extension says."""
-    try:
-        with open(path, "rb") as f:
-            head = f.read(8)
-    except OSError:
-        return ""
-    expected = _FORMAT_BY_EXTENSION.get(os.path.splitext(path)[1].lower())
-    for magic, fmt, kind in _MAGIC:
-        if head.startswith(magic):
-            return f" (its bytes are {kind})" if fmt != expected else ""
-    return ""
+    return mismatch(path, _FORMAT_BY_EXTENSION.get(os.path.splitext(path)[1].lower()))
 
 
 def _to_rgb(pixels: np.ndarray, names: tuple[str, ...], where: str) -> np.ndarray:

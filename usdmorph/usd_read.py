@@ -13,6 +13,7 @@ import numpy as np
 from pxr import Ar, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdUtils
 
 from .errors import InputError, InputNotFoundError, UsageError, library_text, quote_path, safe_text
+from .magic import mismatch
 from .mesh import check_mesh, check_same_topology
 from .model import MeshData, TextureRef, UVSet
 
@@ -66,23 +67,11 @@ def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stag
     return stage
 
 
-_MAGIC = ((b"PXR-USDC", "a usdc crate"), (b"#usda", "usda text"), (b"\x89PNG", "a PNG image"), (b"PK\x03\x04", "a zip/usdz archive"),
-          (b"v/1\x01", "an OpenEXR image"), (b"\xff\xd8\xff", "a JPEG image"))
-
-
 def _sniff(path: str) -> str:
     """' (its bytes are a PNG image)' when the content does not match the extension."""
-    try:
-        with open(path, "rb") as f:
-            head = f.read(8)
-    except OSError:
-        return ""
     ext = os.path.splitext(path)[1].lower()
-    for magic, kind in _MAGIC:
-        if head.startswith(magic):
-            expected = {".usdc": "a usdc crate", ".usda": "usda text", ".usdz": "a zip/usdz archive"}.get(ext)
-            return f" (its bytes are {kind})" if expected and expected != kind else ""
-    return " (its bytes are not USD)" if ext in (".usda", ".usdc", ".usdz") else ""
+    expected = {".usdc": "usdc", ".usda": "usda", ".usdz": "usdz"}.get(ext)
+    return mismatch(path, expected, " (its bytes are not USD)" if expected else "")
 
 
 def check_composition(stage: Usd.Stage, path: str, prim: Usd.Prim) -> None:
