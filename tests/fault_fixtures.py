@@ -258,6 +258,8 @@ def cases() -> list[Case]:
     add(Case("usage frames reversed", lambda d: ([*_box(d), "-o", _out(d), "--frames", "48:1"], ["START < END"]), 64))
     add(Case("usage blend out of range", lambda d: ([*_box(d), "-o", _out(d), "--uv-blend", "-0.5"], ["[0, 1]"]), 64))
     add(Case("usage fps zero", lambda d: ([*_box(d), "-o", _out(d), "--fps", "0"], ["--fps"]), 64))
+    add(Case("usage read timeout zero", lambda d: ([*_box(d), "-o", _out(d), "--read-timeout", "0"], ["--read-timeout"]), 64))
+    add(Case("usage negative wait", lambda d: ([*_box(d), "-o", _out(d), "--wait-lock", "-1"], ["--wait-lock"]), 64))
     add(Case("usage texture size huge", lambda d: ([*_box(d), "-o", _out(d), "--texture-size", "100000"], ["--texture-size"]), 64))
     return c
 

@@ -6,7 +6,6 @@ import shutil
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from builders import analytic_image, disc_mesh_pair, grid_mesh, write_mesh_layer, write_texture

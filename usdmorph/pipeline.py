@@ -184,6 +184,12 @@ def morph(
         raise UsageError(f"--fallback-keys {fallback_keys} must be at least 2.")
     if texture_size is not None and not 1 <= texture_size <= MAX_TEXTURE_SIZE:
         raise UsageError(f"--texture-size {texture_size} must lie in [1, {MAX_TEXTURE_SIZE}].")
+    if not (read_timeout > 0 and np.isfinite(read_timeout)):
+        raise UsageError(f"--read-timeout {read_timeout} must be a positive number of seconds.")
+    if read_memory_mb is not None and read_memory_mb < 256:
+        raise UsageError(f"--read-memory-mb {read_memory_mb} is too small; the USD library alone needs about 1,200 MiB.")
+    if not wait_lock >= 0:
+        raise UsageError(f"--wait-lock {wait_lock} must be 0 or more seconds.")
     commit.check_output(output, [source, target, source_texture or "", target_texture or ""], force)
 
     schema.register()
@@ -210,7 +216,6 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
            material_interface, filter, half, force, debug_images, report, threads, read_timeout, read_memory_mb,
            wait_lock, isolate, start, end, scratch) -> MorphResult:
     timer = _Timer()
-    stages: dict = {}
     with timer.step("read_meshes", f"reading {source} and {target}"):
         kwargs = dict(source=source, target=target, source_prim=source_prim, target_prim=target_prim, time=time,
                       uv_primvar=uv_primvar, source_texture=source_texture, target_texture=target_texture,
