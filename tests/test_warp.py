@@ -111,3 +111,26 @@ def test_bilinear_beats_the_thesis_nearest_copy():
         warped = warp_texture(analytic_image(size), cov, tri, filter=f, wrap=("clamp", "clamp"))
         scores[f] = psnr(bilinear(warped, at_shared), exact)
     assert scores["bilinear"] > scores["nearest"] + 6.0, scores
+
+
+def test_the_parallel_raster_equals_one_sequential_pass():
+    """Bands run in parallel, each visiting triangles in index order: the result must not
+    depend on the thread count (outputs are byte-identical across runs and machines)."""
+    import numba
+
+    from builders import grid_mesh as _grid
+    from usdmorph.raster import rasterize as _rasterize
+
+    _p, counts, indices, base = _grid(12, 12)
+    tris = triangulate(counts)
+    tri = similarity(base, 33.0, 0.9)[indices][tris.corners]
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = _rasterize(tri, 200, 150)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        many = _rasterize(tri, 200, 150)
+    finally:
+        numba.set_num_threads(before)
+    for a, b in zip(one, many):
+        assert np.array_equal(a, b)

@@ -38,41 +38,52 @@ def texel_centres(width: int, height: int) -> np.ndarray:
     return np.stack([s_grid, t_grid], axis=-1)
 
 
-@numba.njit(cache=True, nogil=True)
+BAND = 32  # rows per parallel band
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
 def _cover(tri_px, height, width, tri_id, bary):
     """Exact coverage: texel centres inside a triangle get its id and barycentrics.
 
-    A texel on a shared edge goes to the first triangle that claims it (deterministic order).
+    A texel on a shared edge goes to the first triangle (in index order) that claims it. Rows
+    are split into bands run in parallel; each band visits the triangles in index order, so
+    the result is the same as one sequential pass, whatever the thread count.
     """
     n = tri_px.shape[0]
-    for k in range(n):
-        x0 = tri_px[k, 0, 0]
-        y0 = tri_px[k, 0, 1]
-        x1 = tri_px[k, 1, 0]
-        y1 = tri_px[k, 1, 1]
-        x2 = tri_px[k, 2, 0]
-        y2 = tri_px[k, 2, 1]
-        area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-        if abs(area) < 1e-12:
-            continue
-        inv = 1.0 / area
-        xmin = max(int(np.ceil(min(x0, x1, x2) - 1e-9)), 0)
-        xmax = min(int(np.floor(max(x0, x1, x2) + 1e-9)), width - 1)
-        ymin = max(int(np.ceil(min(y0, y1, y2) - 1e-9)), 0)
-        ymax = min(int(np.floor(max(y0, y1, y2) + 1e-9)), height - 1)
-        for y in range(ymin, ymax + 1):
-            for x in range(xmin, xmax + 1):
-                if tri_id[y, x] >= 0:
-                    continue
-                # barycentric coordinates of the texel centre (thesis eq. 3.10)
-                l0 = ((x1 - x) * (y2 - y) - (x2 - x) * (y1 - y)) * inv
-                l1 = ((x2 - x) * (y0 - y) - (x0 - x) * (y2 - y)) * inv
-                l2 = 1.0 - l0 - l1
-                if l0 >= -1e-9 and l1 >= -1e-9 and l2 >= -1e-9:
-                    tri_id[y, x] = k
-                    bary[y, x, 0] = l0
-                    bary[y, x, 1] = l1
-                    bary[y, x, 2] = l2
+    bands = (height + BAND - 1) // BAND
+    for band in numba.prange(bands):
+        row0 = band * BAND
+        row1 = min(row0 + BAND, height) - 1
+        for k in range(n):
+            x0 = tri_px[k, 0, 0]
+            y0 = tri_px[k, 0, 1]
+            x1 = tri_px[k, 1, 0]
+            y1 = tri_px[k, 1, 1]
+            x2 = tri_px[k, 2, 0]
+            y2 = tri_px[k, 2, 1]
+            ymin = max(int(np.ceil(min(y0, y1, y2) - 1e-9)), row0)
+            ymax = min(int(np.floor(max(y0, y1, y2) + 1e-9)), row1)
+            if ymin > ymax:
+                continue
+            area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+            if abs(area) < 1e-12:
+                continue
+            inv = 1.0 / area
+            xmin = max(int(np.ceil(min(x0, x1, x2) - 1e-9)), 0)
+            xmax = min(int(np.floor(max(x0, x1, x2) + 1e-9)), width - 1)
+            for y in range(ymin, ymax + 1):
+                for x in range(xmin, xmax + 1):
+                    if tri_id[y, x] >= 0:
+                        continue
+                    # barycentric coordinates of the texel centre (thesis eq. 3.10)
+                    l0 = ((x1 - x) * (y2 - y) - (x2 - x) * (y1 - y)) * inv
+                    l1 = ((x2 - x) * (y0 - y) - (x0 - x) * (y2 - y)) * inv
+                    l2 = 1.0 - l0 - l1
+                    if l0 >= -1e-9 and l1 >= -1e-9 and l2 >= -1e-9:
+                        tri_id[y, x] = k
+                        bary[y, x, 0] = l0
+                        bary[y, x, 1] = l1
+                        bary[y, x, 2] = l2
 
 
 @numba.njit(cache=True, nogil=True)
@@ -89,54 +100,61 @@ def _closest_on_segment(px, py, ax, ay, bx, by):
     return (px - cx) * (px - cx) + (py - cy) * (py - cy), u
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, parallel=True)
 def _ring(tri_px, height, width, radius, tri_id, bary, dist2):
     """Gutter ring: uncovered texels within ``radius`` texels of a triangle take the
     barycentrics of the closest point on its boundary, so lookups that straddle an island's
-    border read the border's colour rather than whatever lies outside the island."""
+    border read the border's colour rather than whatever lies outside the island. Banded and
+    ordered like :func:`_cover`: the nearest triangle wins, ties go to the lower index."""
     n = tri_px.shape[0]
     r2 = radius * radius
-    for k in range(n):
-        x0 = tri_px[k, 0, 0]
-        y0 = tri_px[k, 0, 1]
-        x1 = tri_px[k, 1, 0]
-        y1 = tri_px[k, 1, 1]
-        x2 = tri_px[k, 2, 0]
-        y2 = tri_px[k, 2, 1]
-        area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-        if abs(area) < 1e-12:
-            continue
-        xmin = max(int(np.ceil(min(x0, x1, x2) - radius)), 0)
-        xmax = min(int(np.floor(max(x0, x1, x2) + radius)), width - 1)
-        ymin = max(int(np.ceil(min(y0, y1, y2) - radius)), 0)
-        ymax = min(int(np.floor(max(y0, y1, y2) + radius)), height - 1)
-        for y in range(ymin, ymax + 1):
-            for x in range(xmin, xmax + 1):
-                if tri_id[y, x] >= 0 and dist2[y, x] == 0.0:
-                    continue
-                d01, u01 = _closest_on_segment(x, y, x0, y0, x1, y1)
-                d12, u12 = _closest_on_segment(x, y, x1, y1, x2, y2)
-                d20, u20 = _closest_on_segment(x, y, x2, y2, x0, y0)
-                d = d01
-                b0 = 1.0 - u01
-                b1 = u01
-                b2 = 0.0
-                if d12 < d:
-                    d = d12
-                    b0 = 0.0
-                    b1 = 1.0 - u12
-                    b2 = u12
-                if d20 < d:
-                    d = d20
-                    b0 = u20
-                    b1 = 0.0
-                    b2 = 1.0 - u20
-                if d <= r2 and d < dist2[y, x]:
-                    dist2[y, x] = d
-                    tri_id[y, x] = k
-                    bary[y, x, 0] = b0
-                    bary[y, x, 1] = b1
-                    bary[y, x, 2] = b2
+    bands = (height + BAND - 1) // BAND
+    for band in numba.prange(bands):
+        row0 = band * BAND
+        row1 = min(row0 + BAND, height) - 1
+        for k in range(n):
+            x0 = tri_px[k, 0, 0]
+            y0 = tri_px[k, 0, 1]
+            x1 = tri_px[k, 1, 0]
+            y1 = tri_px[k, 1, 1]
+            x2 = tri_px[k, 2, 0]
+            y2 = tri_px[k, 2, 1]
+            ymin = max(int(np.ceil(min(y0, y1, y2) - radius)), row0)
+            ymax = min(int(np.floor(max(y0, y1, y2) + radius)), row1)
+            if ymin > ymax:
+                continue
+            area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+            if abs(area) < 1e-12:
+                continue
+            xmin = max(int(np.ceil(min(x0, x1, x2) - radius)), 0)
+            xmax = min(int(np.floor(max(x0, x1, x2) + radius)), width - 1)
+            for y in range(ymin, ymax + 1):
+                for x in range(xmin, xmax + 1):
+                    if tri_id[y, x] >= 0 and dist2[y, x] == 0.0:
+                        continue
+                    d01, u01 = _closest_on_segment(x, y, x0, y0, x1, y1)
+                    d12, u12 = _closest_on_segment(x, y, x1, y1, x2, y2)
+                    d20, u20 = _closest_on_segment(x, y, x2, y2, x0, y0)
+                    d = d01
+                    b0 = 1.0 - u01
+                    b1 = u01
+                    b2 = 0.0
+                    if d12 < d:
+                        d = d12
+                        b0 = 0.0
+                        b1 = 1.0 - u12
+                        b2 = u12
+                    if d20 < d:
+                        d = d20
+                        b0 = u20
+                        b1 = 0.0
+                        b2 = 1.0 - u20
+                    if d <= r2 and d < dist2[y, x]:
+                        dist2[y, x] = d
+                        tri_id[y, x] = k
+                        bary[y, x, 0] = b0
+                        bary[y, x, 1] = b1
+                        bary[y, x, 2] = b2
 
 
 def rasterize(tri_st: np.ndarray, width: int, height: int, ring: float = 2.0):
