@@ -104,6 +104,18 @@ def library_text(value: object, limit: int = 300) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+def exception_text(exc: BaseException) -> str:
+    """The text of a library exception (``Tf.ErrorException`` keeps it in ``args[i].commentary``,
+    which itself may fail to decode: faults.md R4/D3), on one short line."""
+    parts = []
+    for arg in getattr(exc, "args", ()):
+        try:
+            parts.append(safe_text(getattr(arg, "commentary", arg)))
+        except Exception:  # noqa: BLE001
+            parts.append("(error text undecodable)")
+    return library_text("; ".join(p for p in parts if p) or type(exc).__name__)
+
+
 def safe_text(value: object) -> str:
     """Return ``str(value)`` without ever raising (library error text may not decode).
 

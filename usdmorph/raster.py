@@ -41,6 +41,25 @@ def texel_centres(width: int, height: int) -> np.ndarray:
 BAND = 32  # rows per parallel band
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _triangle_in_band(tri_px, k, row0, row1, width, pad):
+    """Corners of triangle k and its texel bounding box (grown by ``pad``) within rows
+    row0..row1; ``ok`` is False when it misses the band or has no area."""
+    x0 = tri_px[k, 0, 0]
+    y0 = tri_px[k, 0, 1]
+    x1 = tri_px[k, 1, 0]
+    y1 = tri_px[k, 1, 1]
+    x2 = tri_px[k, 2, 0]
+    y2 = tri_px[k, 2, 1]
+    ymin = max(int(np.ceil(min(y0, y1, y2) - pad)), row0)
+    ymax = min(int(np.floor(max(y0, y1, y2) + pad)), row1)
+    xmin = max(int(np.ceil(min(x0, x1, x2) - pad)), 0)
+    xmax = min(int(np.floor(max(x0, x1, x2) + pad)), width - 1)
+    area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+    ok = ymin <= ymax and xmin <= xmax and abs(area) >= 1e-12
+    return ok, x0, y0, x1, y1, x2, y2, area, xmin, xmax, ymin, ymax
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _cover(tri_px, height, width, tri_id, bary):
     """Exact coverage: texel centres inside a triangle get its id and barycentrics.
@@ -55,22 +74,10 @@ def _cover(tri_px, height, width, tri_id, bary):
         row0 = band * BAND
         row1 = min(row0 + BAND, height) - 1
         for k in range(n):
-            x0 = tri_px[k, 0, 0]
-            y0 = tri_px[k, 0, 1]
-            x1 = tri_px[k, 1, 0]
-            y1 = tri_px[k, 1, 1]
-            x2 = tri_px[k, 2, 0]
-            y2 = tri_px[k, 2, 1]
-            ymin = max(int(np.ceil(min(y0, y1, y2) - 1e-9)), row0)
-            ymax = min(int(np.floor(max(y0, y1, y2) + 1e-9)), row1)
-            if ymin > ymax:
-                continue
-            area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-            if abs(area) < 1e-12:
+            ok, x0, y0, x1, y1, x2, y2, area, xmin, xmax, ymin, ymax = _triangle_in_band(tri_px, k, row0, row1, width, 1e-9)
+            if not ok:
                 continue
             inv = 1.0 / area
-            xmin = max(int(np.ceil(min(x0, x1, x2) - 1e-9)), 0)
-            xmax = min(int(np.floor(max(x0, x1, x2) + 1e-9)), width - 1)
             for y in range(ymin, ymax + 1):
                 for x in range(xmin, xmax + 1):
                     if tri_id[y, x] >= 0:
@@ -113,21 +120,9 @@ def _ring(tri_px, height, width, radius, tri_id, bary, dist2):
         row0 = band * BAND
         row1 = min(row0 + BAND, height) - 1
         for k in range(n):
-            x0 = tri_px[k, 0, 0]
-            y0 = tri_px[k, 0, 1]
-            x1 = tri_px[k, 1, 0]
-            y1 = tri_px[k, 1, 1]
-            x2 = tri_px[k, 2, 0]
-            y2 = tri_px[k, 2, 1]
-            ymin = max(int(np.ceil(min(y0, y1, y2) - radius)), row0)
-            ymax = min(int(np.floor(max(y0, y1, y2) + radius)), row1)
-            if ymin > ymax:
+            ok, x0, y0, x1, y1, x2, y2, _area, xmin, xmax, ymin, ymax = _triangle_in_band(tri_px, k, row0, row1, width, radius)
+            if not ok:
                 continue
-            area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-            if abs(area) < 1e-12:
-                continue
-            xmin = max(int(np.ceil(min(x0, x1, x2) - radius)), 0)
-            xmax = min(int(np.floor(max(x0, x1, x2) + radius)), width - 1)
             for y in range(ymin, ymax + 1):
                 for x in range(xmin, xmax + 1):
                     if tri_id[y, x] >= 0 and dist2[y, x] == 0.0:

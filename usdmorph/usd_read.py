@@ -12,24 +12,13 @@ import os
 import numpy as np
 from pxr import Ar, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdUtils
 
-from .errors import InputError, InputNotFoundError, UsageError, library_text, quote_path, safe_text
+from .errors import InputError, InputNotFoundError, UsageError, exception_text, library_text, quote_path, safe_text
 from .magic import mismatch
 from .mesh import check_mesh, check_same_topology
 from .model import MeshData, TextureRef, UVSet
 
 USD_EXTENSIONS = (".usda", ".usdc", ".usd", ".usdz")
 _WRAPS = {"repeat": "repeat", "clamp": "clamp", "mirror": "mirror", "black": "black", "useMetadata": "repeat"}
-
-
-def _tf_text(exc: Exception) -> str:
-    """Tf.ErrorException text without ever raising (faults.md R4/D3), cut to one short line."""
-    parts = []
-    for arg in getattr(exc, "args", ()):
-        try:
-            parts.append(safe_text(getattr(arg, "commentary", arg)))
-        except Exception:  # noqa: BLE001
-            parts.append("(error text undecodable)")
-    return library_text("; ".join(p for p in parts if p) or type(exc).__name__)
 
 
 def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stage:
@@ -51,7 +40,7 @@ def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stag
     try:
         stage = Usd.Stage.Open(os.path.abspath(path), Usd.Stage.LoadAll)
     except Tf.ErrorException as exc:
-        text = _tf_text(exc)
+        text = exception_text(exc)
         hint = " The file looks truncated (an incomplete copy?)." if "truncated" in text else ""
         raise InputError(f"{role} layer {quote_path(path)} cannot be opened{_sniff(path)}: {text}.{hint} Re-export it.") from None
     finally:
@@ -319,7 +308,7 @@ def read_inputs(source: str, target: str, source_prim: str | None, target_prim: 
             mesh = read_mesh(stage, path, prim, role, time=time, uv_primvar=uv_primvar,
                              texture_override=texture, texture_color_space=space, scratch=scratch, notes=notes)
         except Tf.ErrorException as exc:  # values of a crate are decoded lazily: damage shows here
-            raise InputError(f"{role} layer {quote_path(path)} is damaged: {_tf_text(exc)}; re-export it.") from None
+            raise InputError(f"{role} layer {quote_path(path)} is damaged: {exception_text(exc)}; re-export it.") from None
         except UnicodeDecodeError:  # a name, token or string whose bytes are not UTF-8
             raise InputError(f"{role} layer {quote_path(path)} is damaged: it holds text that is not UTF-8; re-export it.") from None
         except (TypeError, ValueError, AttributeError, OverflowError) as exc:

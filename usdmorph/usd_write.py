@@ -8,7 +8,7 @@ import numpy as np
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdUtils, Vt
 
 from . import schema
-from .errors import WriteError, quote_path
+from .errors import WriteError, exception_text, quote_path
 from .usd_shade import ShadingPlan, build_material
 
 
@@ -92,7 +92,7 @@ def write_stage(path: str, plan: StagePlan) -> None:
         saved = layer.Save()
     except Tf.ErrorException as exc:
         # USD reports a full disk as a 'corrupt, possibly truncated' file or 'Could not close'
-        raise WriteError(f"writing {quote_path(path)} failed ({_tf_text(exc)}); the disk may be full or the file "
+        raise WriteError(f"writing {quote_path(path)} failed ({exception_text(exc)}); the disk may be full or the file "
                          "size limited. The previous output is unchanged.") from None
     if not saved:
         raise WriteError(f"cannot write {quote_path(path)}; check free space and permissions.")
@@ -117,9 +117,3 @@ def verify_stage(path: str, expect_samples: int = 2) -> None:
         raise WriteError(f"written stage {quote_path(path)} names files that are not there ({', '.join(unresolved[:3])}); "
                          "check the disk.")
 
-
-def _tf_text(exc: Exception) -> str:
-    from .errors import safe_text
-
-    parts = [safe_text(getattr(a, "commentary", a)) for a in getattr(exc, "args", ())]
-    return "; ".join(p for p in parts if p).replace("\n", " ") or type(exc).__name__
