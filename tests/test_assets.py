@@ -40,4 +40,5 @@ def test_real_model_with_an_xatlas_copy_runs_and_reports_its_folds(tmp_path):
     assert row["exit"] == 0, row
     assert row["validator_errors"] == 0 and row["materialx_errors"] == 0
     assert row["contract_errors"] == [], row
-    assert row["flipped"] >= 0 and row["triangles"] == 2472
+    assert row["triangles"] == 2472
+    assert row["input_flipped"][1] > 0  # xatlas's charts are not all oriented alike: the count sees it

@@ -22,8 +22,13 @@ def test_short_fuzz_run_finds_no_unhandled_exception(tmp_path):
     assert stats["hang"] == [], stats["hang"]
     documented = {str(int(c)) for c in ExitCode} | {"memory"}
     assert set(stats.get("exit_codes", {})) <= documented, stats["exit_codes"]
-    # every seed kind was both accepted (some mutants still decode) or refused cleanly
-    assert all(t["ok"] + t["refused"] == 20 for t in stats["by_seed"].values()) or stats["crash"]
+    # every mutant is accounted for: accepted, refused with a documented code, or a library crash
+    # the child absorbed; and the run exercised both outcomes
+    crashed = {}
+    for c in stats["crash"]:
+        crashed[c["seed"]] = crashed.get(c["seed"], 0) + 1
+    assert all(t["ok"] + t["refused"] + crashed.get(name, 0) == 20 for name, t in stats["by_seed"].items())
+    assert sum(t["ok"] for t in stats["by_seed"].values()) > 0 and sum(t["refused"] for t in stats["by_seed"].values()) > 0
 
 
 SAVED = sorted(f for f in os.listdir(CRASHES) if f.endswith((".usda", ".usdc"))) if os.path.isdir(CRASHES) else []

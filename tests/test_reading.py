@@ -71,11 +71,8 @@ def test_points_at_time(tmp_path):
 
 
 def test_quads_and_ngons_keep_their_authored_topology(tmp_path):
-    # a pentagon and a quad sharing an edge
+    # a pentagon and a triangle sharing the edge 0-4
     p = np.array([[0, 0, 0], [1, 0, 0], [1.5, 0.5, 0], [1, 1, 0], [0, 1, 0], [-0.5, 0.5, 0]], float)
-    c = np.array([5, 4])
-    i = np.array([0, 1, 2, 3, 4, 0, 4, 5, 5])[:9]
-    i = np.array([0, 1, 2, 3, 4, 0, 4, 5, 5])
     c = np.array([5, 3])
     i = np.array([0, 1, 2, 3, 4, 0, 4, 5])
     uv = (p[:, :2] + 0.5) / 2.0

@@ -43,12 +43,15 @@ def test_the_thesis_arccos_would_lose_the_sign():
 
 def test_shared_map_is_the_blend_of_the_rotated_source_and_the_target():
     s, t, tris = _pair(120.0, scale=0.5)
+    theta = np.radians(120.0)
+    c, si = np.cos(theta), np.sin(theta)
+    rotated = (s.values - 0.5) @ np.array([[c, -si], [si, c]]).T + 0.5
     for blend in (0.0, 0.3, 1.0):
         shared = build_shared_uv(s, t, tris, blend=blend)
         # both inputs are similar: the shared map is then similar to them and never flips
         assert shared.flipped == 0 and shared.degenerate == 0
-        if blend == 1.0 and shared.fit_scale == 1.0:
-            assert np.allclose(shared.corners(), t.corners())
+        expected = (1 - blend) * rotated + blend * t.values  # eq. 3.9, before the fit
+        assert np.allclose((shared.values - np.array(shared.fit_offset)) / shared.fit_scale, expected, atol=1e-9)
 
 
 def test_corners_sharing_a_uv_in_both_maps_share_one_in_the_shared_map():
