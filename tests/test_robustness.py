@@ -110,7 +110,7 @@ def test_a_file_size_limit_fails_with_74_and_keeps_the_previous_output(tmp_path)
     cmd = [sys.executable, "-m", "usdmorph", *BOX, "-o", str(out), "-q"]
     subprocess.run(cmd, check=True)
     before = campaigns.snapshot(str(out))
-    proc = subprocess.run([*cmd, "--force", "--frames", "1:10"], preexec_fn=_limited(60_000), capture_output=True, text=True)
+    proc = subprocess.run([*cmd, "--force", "--frames", "1:10"], preexec_fn=_limited(30_000), capture_output=True, text=True)
     assert proc.returncode == 74, proc.stderr
     line = [x for x in proc.stderr.splitlines() if "error:" in x]
     assert len(line) == 1 and "Traceback" not in proc.stderr, proc.stderr

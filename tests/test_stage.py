@@ -153,7 +153,13 @@ def test_texture_morph_api_records_provenance(morphed):
     _n, src, tgt, result, stage = morphed
     prim = _mesh(stage).GetPrim()
     assert prim.HasAPI("TextureMorphAPI")
-    assert prim.GetAttribute("usdmorph:uv:method").Get() == "rotate"
+    assert prim.GetAttribute("usdmorph:uv:method").Get() == "arap"
+    q = result.report["shared_uv"]["quality"]
+    assert prim.GetAttribute("usdmorph:uv:charts").Get() == q["charts"] >= 1
+    assert prim.GetAttribute("usdmorph:uv:flippedTriangles").Get() == q["flipped_triangles"] == 0
+    assert prim.GetAttribute("usdmorph:uv:overlap").Get() == pytest.approx(q["overlap"]) and q["overlap"] == 0
+    assert prim.GetAttribute("usdmorph:uv:source:angleDistortionP95").Get() == pytest.approx(
+        q["inputs"]["source"]["distortion"]["angle"]["p95"], rel=1e-6)
     assert prim.GetAttribute("usdmorph:uv:blend").Get() == pytest.approx(0.5)
     assert prim.GetAttribute("usdmorph:uv:rotationDegrees").Get() == pytest.approx(result.shared_uv.rotation_degrees, abs=1e-3)
     assert prim.GetAttribute("usdmorph:version").Get() == usdmorph.__version__

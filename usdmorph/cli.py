@@ -40,7 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--source-colorspace", choices=["auto", "sRGB", "raw"], help="decode the source texture as this (default: auto)")
     g.add_argument("--target-colorspace", choices=["auto", "sRGB", "raw"], help="decode the target texture as this")
     g = p.add_argument_group("shared UV map and textures")
-    g.add_argument("--uv-method", default="rotate", choices=["rotate"], help="how to build the shared UV map (default: rotate)")
+    g.add_argument("--uv-method", default="arap", choices=["arap", "rotate"],
+                   help="arap: charts from both maps' seams, as-rigid-as-possible interpolation, no folds, packed; "
+                   "rotate: the thesis's one global rotation and linear blend (default: arap)")
     g.add_argument("--uv-blend", type=float, default=0.5, metavar="T", help="0 = like the source map, 1 = like the target map (default 0.5)")
     g.add_argument("--texture-size", type=int, metavar="N", help="warped texture size NxN (default: the larger input)")
     g.add_argument("--filter", default="bilinear", choices=["bilinear", "nearest"], help="texture lookup filter (default: bilinear)")
@@ -123,8 +125,9 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
-    logger.info("wrote %s (rotation %.2f deg, %d flipped triangles)", result.output,
-                result.report["shared_uv"]["rotation_degrees"], result.report["shared_uv"]["flipped_triangles"])
+    uv = result.report["shared_uv"]
+    logger.info("wrote %s (%s shared map: %d charts, %d flipped triangles, overlap %.4f%%)", result.output,
+                uv["method"], uv["quality"]["charts"], uv["flipped_triangles"], 100 * uv["quality"]["overlap"])
     if args.json:
         print(json.dumps(result.report, indent=2, sort_keys=True, default=str))
     return int(ExitCode.OK)

@@ -93,7 +93,11 @@ class SharedUV:
     rotation_degrees : the global rotation applied to the source map (thesis eq. 3.4-3.5).
     flipped : triangles whose orientation is opposite to the rest of their UV island.
     degenerate : triangles of (near) zero area in the shared map.
-    fit_scale, fit_offset : the similarity ``st' = st * scale + offset`` that fitted it in [0,1]².
+    fit_scale, fit_offset : the similarity ``st' = st * scale + offset`` that fitted it in [0,1]²
+    (``rotate`` only; ``arap`` packs its charts instead).
+    charts, mirrored_charts, repaired_charts : pieces of the map (``arap``), those whose two
+    input pieces are mirror images, and those the injectivity repair changed.
+    quality : the report of ``shared_map.assess`` (flips, overlap, distortion, density).
     """
 
     values: np.ndarray
@@ -106,6 +110,10 @@ class SharedUV:
     degenerate: int
     fit_scale: float = 1.0
     fit_offset: tuple[float, float] = (0.0, 0.0)
+    charts: int = 1
+    mirrored_charts: int = 0
+    repaired_charts: int = 0
+    quality: dict = field(default_factory=dict)
 
     def corners(self) -> np.ndarray:
         return self.values[self.corner_index]

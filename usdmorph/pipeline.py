@@ -23,7 +23,7 @@ from .pictures import draw_uv_layout, side_by_side
 from .usd_shade import ShadingPlan, fallback_key_times
 from .usd_write import StagePlan, write_stage
 from .verify import verify_staged
-from .uvmap import UV_METHODS, build_shared_uv, count_orientation
+from .shared_map import DEFAULT_UV_METHOD, UV_METHODS, build_shared_map
 from .warp import FILTERS, compute_coverage, set_threads, warp_texture
 
 log = logging.getLogger("usdmorph")
@@ -145,7 +145,7 @@ def morph(
     target_texture: str | None = None,
     source_colorspace: str | None = None,
     target_colorspace: str | None = None,
-    uv_method: str = "rotate",
+    uv_method: str = DEFAULT_UV_METHOD,
     uv_blend: float = 0.5,
     texture_size: int | None = None,
     frames: tuple[float, float] | str = (1.0, 48.0),
@@ -232,19 +232,25 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
         src_img = image_io.read_texture(src.texture.resolved, src.texture.origin, src.texture.color_space)
         tgt_img = image_io.read_texture(tgt.texture.resolved, tgt.texture.origin, tgt.texture.color_space)
 
+    size = texture_size or max(src_img.width, src_img.height, tgt_img.width, tgt_img.height)
     with timer.step("shared_uv", f"building the shared UV map ({uv_method}, blend {uv_blend:g})"):
         tris = triangulate(src.face_counts)
-        shared = build_shared_uv(src.uv, tgt.uv, tris, blend=uv_blend, method=uv_method)
-    input_maps = {role: count_orientation(m.uv.corners()[tris.corners], m.uv.corner_index[tris.corners]) for role, m in (("source", src), ("target", tgt))}
-    log.info("estimated rotation %.2f degrees; %d flipped, %d degenerate triangles in the shared map "
-             "(source map: %d flipped, %d degenerate; target map: %d, %d)",
-             shared.rotation_degrees, shared.flipped, shared.degenerate, *input_maps["source"], *input_maps["target"])
-    if shared.flipped > min(input_maps["source"][0], input_maps["target"][0]):
+        shared = build_shared_map(src.uv, tgt.uv, tris, src.points, tgt.points, src.face_indices, method=uv_method,
+                                  blend=uv_blend, size=size,
+                                  input_sizes=((src_img.width, src_img.height), (tgt_img.width, tgt_img.height)))
+    q = shared.quality
+    inputs = q["inputs"]
+    log.info("shared map: %d charts (%d mirrored, %d repaired); %d flipped, %d degenerate triangles, overlap %.4f%% "
+             "(source map: %d flipped, %d degenerate; target map: %d, %d)", q["charts"], shared.mirrored_charts,
+             shared.repaired_charts, shared.flipped, shared.degenerate, 100 * q["overlap"],
+             inputs["source"]["flipped_triangles"], inputs["source"]["degenerate_triangles"],
+             inputs["target"]["flipped_triangles"], inputs["target"]["degenerate_triangles"])
+    best = min(inputs["source"]["flipped_triangles"], inputs["target"]["flipped_triangles"])
+    if shared.flipped > best:
         log.warning("the shared UV map has %d flipped triangles, more than the better input map (%d): the texture "
-                    "there will look smeared; the maps are likely cut differently or mirrored", shared.flipped,
-                    min(input_maps["source"][0], input_maps["target"][0]))
+                    "there will look smeared%s", shared.flipped, best,
+                    "; --uv-method arap removes them" if uv_method == "rotate" else "")
 
-    size = texture_size or max(src_img.width, src_img.height, tgt_img.width, tgt_img.height)
     shared_tri = shared.corners()[tris.corners]
     with timer.step("rasterize", f"rasterising the shared map at {size}x{size}"):
         coverage = compute_coverage(shared_tri, (size, size))
@@ -302,10 +308,11 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
             "rotation_degrees": shared.rotation_degrees,
             "flipped_triangles": shared.flipped,
             "degenerate_triangles": shared.degenerate,
-            "source_map_flipped_triangles": input_maps["source"][0],
-            "source_map_degenerate_triangles": input_maps["source"][1],
-            "target_map_flipped_triangles": input_maps["target"][0],
-            "target_map_degenerate_triangles": input_maps["target"][1],
+            "source_map_flipped_triangles": inputs["source"]["flipped_triangles"],
+            "source_map_degenerate_triangles": inputs["source"]["degenerate_triangles"],
+            "target_map_flipped_triangles": inputs["target"]["flipped_triangles"],
+            "target_map_degenerate_triangles": inputs["target"]["degenerate_triangles"],
+            "quality": shared.quality,
             "interpolation": shared.interpolation,
             "values": int(len(shared.values)),
             "fit_scale": shared.fit_scale,
@@ -345,6 +352,7 @@ def _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start,
         "usdmorph:uv:blend": float(uv_blend),
         "usdmorph:uv:rotationDegrees": float(round(shared.rotation_degrees, 6)),
         "usdmorph:uv:flippedTriangles": int(shared.flipped),
+        **_quality_attributes(shared.quality),
         "usdmorph:version": __version__,
     }
     shading = ShadingPlan(
@@ -364,6 +372,28 @@ def _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start,
         st_interpolation=shared.interpolation, start=start, end=end, fps=fps,
         up_axis=src.up_axis, meters_per_unit=src.meters_per_unit, shading=shading, provenance=provenance,
     )
+
+
+def _quality_attributes(q: dict) -> dict:
+    """The shared map's quality report as TextureMorphAPI attributes (None: not measured)."""
+    def p95(role, kind):
+        return q["inputs"][role]["distortion"][kind]["p95"]
+
+    values = {
+        "usdmorph:uv:charts": int(q["charts"]),
+        "usdmorph:uv:degenerateTriangles": int(q["degenerate_triangles"]),
+        "usdmorph:uv:overlap": float(q["overlap"]),
+        "usdmorph:uv:spaceUsed": float(q["space_used"]),
+        "usdmorph:uv:repairedCharts": int(q.get("repaired_charts", {}).get("count", 0)),
+        "usdmorph:uv:mirroredCharts": int(q.get("mirrored_charts", 0)),
+        "usdmorph:uv:source:angleDistortionP95": p95("source", "angle"),
+        "usdmorph:uv:source:areaDistortionP95": p95("source", "area"),
+        "usdmorph:uv:source:densityRetained": q["inputs"]["source"]["texel_density_retained"]["mean"],
+        "usdmorph:uv:target:angleDistortionP95": p95("target", "angle"),
+        "usdmorph:uv:target:areaDistortionP95": p95("target", "area"),
+        "usdmorph:uv:target:densityRetained": q["inputs"]["target"]["texel_density_retained"]["mean"],
+    }
+    return {k: (float(v) if isinstance(v, float) else v) for k, v in values.items() if v is not None}
 
 
 def _prim_name(stem: str) -> str:

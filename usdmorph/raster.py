@@ -60,6 +60,15 @@ def _triangle_in_band(tri_px, k, row0, row1, width, pad):
     return ok, x0, y0, x1, y1, x2, y2, area, xmin, xmax, ymin, ymax
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _barycentric(x, y, x0, y0, x1, y1, x2, y2, inv):
+    """Barycentric coordinates of (x, y) in a triangle, ``inv`` = 1 / twice its signed area
+    (thesis eq. 3.10)."""
+    l0 = ((x1 - x) * (y2 - y) - (x2 - x) * (y1 - y)) * inv
+    l1 = ((x2 - x) * (y0 - y) - (x0 - x) * (y2 - y)) * inv
+    return l0, l1, 1.0 - l0 - l1
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _cover(tri_px, height, width, tri_id, bary):
     """Exact coverage: texel centres inside a triangle get its id and barycentrics.
@@ -82,10 +91,7 @@ def _cover(tri_px, height, width, tri_id, bary):
                 for x in range(xmin, xmax + 1):
                     if tri_id[y, x] >= 0:
                         continue
-                    # barycentric coordinates of the texel centre (thesis eq. 3.10)
-                    l0 = ((x1 - x) * (y2 - y) - (x2 - x) * (y1 - y)) * inv
-                    l1 = ((x2 - x) * (y0 - y) - (x0 - x) * (y2 - y)) * inv
-                    l2 = 1.0 - l0 - l1
+                    l0, l1, l2 = _barycentric(x, y, x0, y0, x1, y1, x2, y2, inv)
                     if l0 >= -1e-9 and l1 >= -1e-9 and l2 >= -1e-9:
                         tri_id[y, x] = k
                         bary[y, x, 0] = l0
@@ -170,3 +176,32 @@ def rasterize(tri_st: np.ndarray, width: int, height: int, ring: float = 2.0):
         dist2 = np.where(inside, np.float32(0.0), np.float32(np.inf)).astype(np.float32)
         _ring(tri_px, height, width, float(ring), tri_id, bary, dist2)
     return tri_id, bary, inside
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _count(tri_px, height, width, count):
+    """How many triangles cover each texel centre strictly inside them (a centre on a shared
+    edge belongs to neither, so neighbours never count twice). Banded like :func:`_cover`."""
+    n = tri_px.shape[0]
+    bands = (height + BAND - 1) // BAND
+    for band in numba.prange(bands):
+        row0 = band * BAND
+        row1 = min(row0 + BAND, height) - 1
+        for k in range(n):
+            ok, x0, y0, x1, y1, x2, y2, area, xmin, xmax, ymin, ymax = _triangle_in_band(tri_px, k, row0, row1, width, 0.0)
+            if not ok:
+                continue
+            inv = 1.0 / area
+            for y in range(ymin, ymax + 1):
+                for x in range(xmin, xmax + 1):
+                    l0, l1, l2 = _barycentric(x, y, x0, y0, x1, y1, x2, y2, inv)
+                    if l0 > 1e-7 and l1 > 1e-7 and l2 > 1e-7:
+                        count[y, x] += 1
+
+
+def coverage_count(tri_st: np.ndarray, width: int, height: int) -> np.ndarray:
+    """(h, w) int32: the number of triangles (given in st) over each texel centre."""
+    tri_px = uv_to_pixel(np.ascontiguousarray(tri_st, dtype=np.float64).reshape(-1, 2), width, height)
+    count = np.zeros((height, width), dtype=np.int32)
+    _count(np.ascontiguousarray(tri_px.reshape(-1, 3, 2)), height, width, count)
+    return count
