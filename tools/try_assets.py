@@ -204,7 +204,7 @@ def xatlas_copy(work, name, mesh, texture, size):
     return layer, tex, split
 
 
-def run_one(name, mode, work, size, out_root):
+def run_one(name, mode, work, size, out_root, uv_method="arap"):
     from pxr import Usd
 
     from stage_checks import materialx_errors, morph_stage_errors, validation_errors
@@ -217,16 +217,16 @@ def run_one(name, mode, work, size, out_root):
         tgt, tgt_tex = similar_copy(work, name, mesh, tex, size)
     else:
         tgt, tgt_tex, split = xatlas_copy(work, name, mesh, tex, size)
-    out = os.path.join(out_root, f"{name}_{mode}", f"{name}_{mode}.usdc")
+    out = os.path.join(out_root, f"{name}_{mode}_{uv_method}", f"{name}_{mode}.usdc")
     report = out + ".report.json"
     cmd = [sys.executable, "-m", "usdmorph", src, tgt, "-o", out, "--force", "--source-prim", prim,
-           "--source-texture", tex, "--texture-size", str(size), "--report", report, "-q",
-           "--debug-images", os.path.join(out_root, f"{name}_{mode}", "pictures")]
+           "--source-texture", tex, "--texture-size", str(size), "--report", report, "-q", "--uv-method", uv_method,
+           "--debug-images", os.path.join(out_root, f"{name}_{mode}_{uv_method}", "pictures")]
     os.makedirs(os.path.dirname(out), exist_ok=True)
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     seconds = time.perf_counter() - t0
-    row = {"model": name, "mode": mode, "exit": proc.returncode, "seconds": round(seconds, 2)}
+    row = {"model": name, "mode": mode, "uv_method": uv_method, "exit": proc.returncode, "seconds": round(seconds, 2)}
     if proc.returncode != 0:
         row["error"] = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else ""
         return row
@@ -251,6 +251,13 @@ def run_one(name, mode, work, size, out_root):
         "input_flipped": [rep["shared_uv"]["source_map_flipped_triangles"], rep["shared_uv"]["target_map_flipped_triangles"]],
         "input_degenerate": [rep["shared_uv"]["source_map_degenerate_triangles"], rep["shared_uv"]["target_map_degenerate_triangles"]],
         "quad_corners_split_by_xatlas": split,
+        "charts": rep["shared_uv"]["quality"]["charts"],
+        "overlap": rep["shared_uv"]["quality"]["overlap"],
+        "input_overlap": [rep["shared_uv"]["quality"]["inputs"][r]["overlap"] for r in ("source", "target")],
+        "angle_p95": [rep["shared_uv"]["quality"]["inputs"][r]["distortion"]["angle"]["p95"] for r in ("source", "target")],
+        "area_p95": [rep["shared_uv"]["quality"]["inputs"][r]["distortion"]["area"]["p95"] for r in ("source", "target")],
+        "density": [rep["shared_uv"]["quality"]["inputs"][r]["texel_density_retained"]["mean"] for r in ("source", "target")],
+        "shared_uv_s": rep["timings_s"]["shared_uv"],
         "agreement_psnr_db": round(10 * np.log10(1.0 / mse), 1) if mse > 0 else float("inf"),
         "agreement_mean_abs": round(float(np.abs(diff).mean()), 4),
         "contract_errors": morph_stage_errors(stage, mesh[0], deform(mesh[0]), 1, 48),
@@ -266,6 +273,7 @@ def main() -> int:
     ap.add_argument("--size", type=int, default=1024)
     ap.add_argument("--models", nargs="+", default=["spot", "knight", "teapot"])
     ap.add_argument("--out", help="keep the outputs and pictures here (default: a temporary folder)")
+    ap.add_argument("--uv-methods", nargs="+", default=["arap", "rotate"], choices=["arap", "rotate"])
     args = ap.parse_args()
     if not os.path.isdir(ASSETS):
         print(f"no assets at {ASSETS}", file=sys.stderr)
@@ -277,7 +285,8 @@ def main() -> int:
         out_root = args.out or os.path.join(work, "out")
         for mode in modes:
             for name in args.models:
-                print(json.dumps(run_one(name, mode, work, args.size, out_root)), flush=True)
+                for method in args.uv_methods:
+                    print(json.dumps(run_one(name, mode, work, args.size, out_root, method)), flush=True)
     return 0
 
 

@@ -42,6 +42,7 @@ class Packing:
     padding_texels: float  # the smallest gap the packer was asked for, in output texels
     atlas_texels: tuple[int, int]  # xatlas's atlas size before the uniform fit
     pieces: int  # what xatlas placed
+    boxed_pieces: int  # pieces xatlas would not keep whole (they fold or cross themselves), packed as boxes
     parked_triangles: int  # triangles of no area with no piece to join, put on one texel
     split_values: int  # values duplicated because two pieces share them
 
@@ -99,9 +100,36 @@ def _pieces(tri_values: np.ndarray, tris: Triangulation, flat: np.ndarray) -> tu
     return len(uniq), piece.reshape(-1), parked
 
 
+def _anchor_flat(points: np.ndarray, tri: np.ndarray, solid: np.ndarray, value_piece: np.ndarray | None = None) -> None:
+    """A value only triangles of no area use follows a corner of its triangle that a triangle
+    with area uses (in place): a sliver reaching from one piece to where another piece was
+    before packing would otherwise cross whatever lies there now."""
+    anchored = np.zeros(len(points), dtype=bool)
+    anchored[tri[solid].reshape(-1)] = True
+    flat_tri = tri[~solid]
+    for _ in range(16):
+        a = anchored[flat_tri]
+        todo = a.any(axis=1) & ~a.all(axis=1)
+        if not np.any(todo):
+            break
+        rows = flat_tri[todo]
+        first = rows[np.arange(len(rows)), np.argmax(anchored[rows], axis=1)]
+        for j in range(3):
+            loose = ~anchored[rows[:, j]]
+            points[rows[loose, j]] = points[first[loose]]
+        anchored[rows.reshape(-1)] = True
+    if value_piece is not None and not anchored.all():
+        # what is left (long chains of slivers): onto some value of its piece that has area
+        ref = np.full(int(value_piece.max(initial=0)) + 1, -1)
+        ref[value_piece[anchored]] = np.nonzero(anchored)[0]
+        loose = np.nonzero(~anchored & (ref[value_piece] >= 0))[0]
+        points[loose] = points[ref[value_piece[loose]]]
+
+
 def _placement(a: np.ndarray, b: np.ndarray, group: np.ndarray, n: int):
     """Per group the similarity (reflection allowed) taking points ``a`` onto ``b``:
-    (centre_a (n, 2), centre_b (n, 2), matrix (n, 2, 2) = scale * orthogonal)."""
+    (centre_a (n, 2), centre_b (n, 2), matrix (n, 2, 2) = common scale * orthogonal, the same
+    with each group's own scale)."""
     cnt = np.maximum(np.bincount(group, minlength=n), 1)
     ca = np.stack([np.bincount(group, weights=a[:, i], minlength=n) for i in (0, 1)], axis=1) / cnt[:, None]
     cb = np.stack([np.bincount(group, weights=b[:, i], minlength=n) for i in (0, 1)], axis=1) / cnt[:, None]
@@ -116,9 +144,83 @@ def _placement(a: np.ndarray, b: np.ndarray, group: np.ndarray, n: int):
     scale = np.where(norm > 0, s.sum(axis=1) / np.where(norm > 0, norm, 1.0), np.inf)
     # xatlas gives all charts one scale, up to its rounding to texels; taking the smallest
     # keeps every chart's share exact and every chart inside the place xatlas gave it
-    sizeable = norm >= 1e-4 * norm.max(initial=0.0)
+    sizeable = norm >= 1e-2 * norm.max(initial=0.0)
     common = float(scale[sizeable].min()) if np.any(sizeable) else 1.0
-    return ca, cb, rot * common
+    return ca, cb, rot * common, rot * np.where(np.isfinite(scale), scale, 1.0)[:, None, None]
+
+
+def _proxies(own, boxed: np.ndarray, n_pieces: int):
+    """What xatlas is given: each piece's own triangles, or for pieces in ``boxed`` the
+    rectangle around them along their principal axes (at least 2 % as thick as long, so
+    xatlas never drops it as flat). Returns (points (p, 2), triangles (q, 3), triangle piece
+    (q,), point piece (p,))."""
+    pts, tri, tri_piece, pt_piece = own
+    keep = ~boxed[tri_piece]
+    used, local = np.unique(tri[keep], return_inverse=True)
+    out_pts, out_tri = [pts[used]], [local.reshape(-1, 3)]
+    out_tri_piece, out_pt_piece = [tri_piece[keep]], [pt_piece[used]]
+    base = len(used)
+    for k in np.nonzero(boxed)[0]:
+        mine = pts[pt_piece == k]
+        centre = mine.mean(axis=0)
+        _u, _s, axes = np.linalg.svd(mine - centre, full_matrices=False)
+        local_xy = (mine - centre) @ axes.T
+        lo, hi = local_xy.min(axis=0), local_xy.max(axis=0)
+        thick = 0.02 * float(max(hi - lo)) + 1e-9
+        mid = (lo + hi) / 2
+        half = np.maximum((hi - lo) / 2, thick / 2)
+        corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half + mid
+        out_pts.append(corners @ axes + centre)
+        out_tri.append(np.array([[0, 1, 2], [0, 2, 3]]) + base)
+        out_tri_piece.append(np.full(2, k))
+        out_pt_piece.append(np.full(4, k))
+        base += 4
+    return (np.concatenate(out_pts), np.concatenate(out_tri), np.concatenate(out_tri_piece),
+            np.concatenate(out_pt_piece))
+
+
+def _xatlas(pts: np.ndarray, tri: np.ndarray, tri_piece: np.ndarray, size: int, want: int):
+    """Pack with xatlas: (placed points in atlas texels (p, 2), (w, h), padding in output
+    texels). One atlas that grows as needed (resolution 0), at a scale that makes it about
+    ``resolution`` texels wide, so the unit square is used whole and no chart is shrunk."""
+    import xatlas
+
+    uv32 = np.ascontiguousarray(pts, dtype=np.float32)
+    idx = np.ascontiguousarray(tri, dtype=np.uint32)
+    mats = np.ascontiguousarray(tri_piece.astype(np.uint32).reshape(-1, 1))
+    resolution = min(size, PACK_RESOLUTION)
+    pad = max(1, math.ceil(want * resolution / size))
+
+    def run(tpu: float, res: int):
+        atlas = xatlas.Atlas()
+        atlas.add_uv_mesh(uv32, idx, mats)
+        options = xatlas.PackOptions()
+        options.resolution = res
+        options.padding = pad
+        options.bilinear = True
+        options.texels_per_unit = tpu
+        atlas.generate(xatlas.ChartOptions(), options)
+        return atlas
+
+    atlas = run(0.0, resolution)  # xatlas's own scale for the resolution: the tightest when it fits
+    tpu = float(atlas.texels_per_unit)
+    w, h = int(atlas.width), int(atlas.height)
+    fits = atlas.atlas_count == 1 and max(w, h) <= 1.03 * resolution and pad * size / max(w, h) >= want - 1e-9
+    for _attempt in range(0 if fits else 8):
+        atlas = run(tpu, 0)
+        w, h = int(atlas.width), int(atlas.height)
+        if max(w, h) > 1.03 * resolution:
+            tpu *= 0.99 * resolution / max(w, h)
+        elif pad * size / max(w, h) < want - 1e-9:
+            pad += 1
+        else:
+            break
+    vmap, index, uv = atlas.get_mesh(0)
+    if atlas.atlas_count != 1 or len(index) != len(idx):
+        raise RuntimeError(f"xatlas returned {len(index)} of {len(idx)} triangles in {atlas.atlas_count} atlases")
+    placed = np.zeros((len(pts), 2))
+    placed[vmap.astype(np.int64)] = uv.astype(np.float64) * np.array([w, h])
+    return placed, (w, h), pad * size / max(w, h)
 
 
 def pack(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation, labels: np.ndarray, count: int,
@@ -129,8 +231,6 @@ def pack(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation, labe
     ``corner_index`` (c,): the value of each face-vertex corner; ``labels`` (t,): the chart of
     each triangle of ``tris``.
     """
-    import xatlas
-
     want = default_padding(size) if padding is None else int(padding)
     tri_values = corner_index[tris.corners]
     tri_st = values[tri_values]
@@ -153,44 +253,45 @@ def pack(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation, labe
     new_tri = new_tri.reshape(-1, 3)
     new_value = uniq // n_pieces
     new_piece = uniq % n_pieces
-    points = scaled[new_value]
-
+    points = scaled[new_value].copy()
     solid = ~flat
+    _anchor_flat(points, new_tri, solid, new_piece)
+
     out = np.zeros_like(points)
-    atlas_size, gap = (0, 0), 0.0
+    atlas_size, gap, hulls = (0, 0), 0.0, 0
     if np.any(solid):
         keep_vals, local = np.unique(new_tri[solid], return_inverse=True)
-        local = local.reshape(-1, 3).astype(np.uint32)
-        uv32 = np.ascontiguousarray(points[keep_vals], dtype=np.float32)
-        mats = np.ascontiguousarray(piece[solid].astype(np.uint32).reshape(-1, 1))
-        resolution = min(size, PACK_RESOLUTION)
-        # xatlas's atlas comes out somewhat larger than ``resolution``: one texel of headroom
-        pad = max(1, math.ceil(want * resolution / size)) + 1
-        for _attempt in range(4):
-            atlas = xatlas.Atlas()
-            atlas.add_uv_mesh(uv32, local, mats)
-            options = xatlas.PackOptions()
-            options.resolution = resolution
-            options.padding = pad
-            options.bilinear = True
-            atlas.generate(xatlas.ChartOptions(), options)
-            w, h = int(atlas.width), int(atlas.height)
-            gap = pad * size / max(w, h)
-            if gap >= want - 1e-9:
+        local = local.reshape(-1, 3)
+        own = (points[keep_vals], local, piece[solid], new_piece[keep_vals])
+        hull = np.zeros(n_pieces, dtype=bool)
+        for _pass in range(3):
+            proxy = _proxies(own, hull, n_pieces)
+            placed, (w, h), gap = _xatlas(proxy[0], proxy[1], proxy[2], size, want)
+            ca, cb, m, own_m = _placement(proxy[0], placed, proxy[3], n_pieces)
+            g = proxy[3]
+            fitted = np.einsum("nij,nj->ni", own_m[g], proxy[0] - ca[g]) + cb[g]
+            extent = np.linalg.norm(placed - cb[g], axis=1)
+            # rigid, up to xatlas's float32 and texel rounding
+            off = np.linalg.norm(fitted - placed, axis=1) > 1.0 + 0.01 * extent
+            miss = np.bincount(g, weights=off, minlength=n_pieces) > 0
+            if not np.any(miss & ~hull):
                 break
-            pad = math.ceil(pad * want / gap)
-        vmap, index, uv = atlas.get_mesh(0)
-        if len(index) != len(local):
-            raise RuntimeError(f"xatlas returned {len(index)} of {len(local)} triangles")
-        texels = uv.astype(np.float64) * np.array([w, h])
-        placed = np.zeros((len(keep_vals), 2))
-        placed[vmap.astype(np.int64)] = texels
-        # each piece's placement, fitted to what xatlas did and applied to all its values
-        group = new_piece[keep_vals]
-        ca, cb, m = _placement(points[keep_vals], placed, group, n_pieces)
+            # xatlas cut or re-laid-out these pieces (they fold or cross themselves): pack their boxes
+            hull |= miss
+        if np.any(miss):
+            raise RuntimeError(f"xatlas could not place {int(miss.sum())} chart pieces rigidly")
+        hulls = int(hull.sum())
         p = new_piece
-        moved = np.einsum("nij,nj->ni", m[p], points - ca[p]) + cb[p]
-        out = moved / max(w, h)
+        # a piece xatlas shrank to fit (wider than the atlas) keeps xatlas's smaller scale
+        common, own_scale = np.sqrt(np.abs(np.linalg.det(m))), np.sqrt(np.abs(np.linalg.det(own_m)))
+        m = np.where((own_scale < common)[:, None, None], own_m, m)
+        out = (np.einsum("nij,nj->ni", m[p], points - ca[p]) + cb[p]) / max(w, h)
+        # xatlas may leave a sub-texel piece hanging over the atlas edge: nudge it inside
+        lo = np.full((n_pieces, 2), np.inf)
+        hi = np.full((n_pieces, 2), -np.inf)
+        np.minimum.at(lo, p, out)
+        np.maximum.at(hi, p, out)
+        out += (np.maximum(0.0, -lo) - np.maximum(0.0, hi - 1.0))[p]
         atlas_size = (w, h)
     # what has no place: the centre of the first texel
     parked_vals = np.zeros(len(points), dtype=bool)
@@ -203,5 +304,6 @@ def pack(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation, labe
     corner_piece[tris.corners.reshape(-1)] = np.repeat(piece, 3)
     new_corner = np.searchsorted(uniq, corner_index.astype(np.int64) * n_pieces + corner_piece)
     return Packing(values=out, corner_index=new_corner.astype(np.int64), padding_texels=float(gap),
-                   atlas_texels=atlas_size, pieces=int(has_solid.sum()), parked_triangles=int(parked.sum()),
+                   atlas_texels=atlas_size, pieces=int(has_solid.sum()), boxed_pieces=hulls,
+                   parked_triangles=int(parked.sum()),
                    split_values=int(len(uniq) - len(np.unique(new_value))))

@@ -95,9 +95,13 @@ def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np
     edge_chart = value_chart[edges[:, 0]]
     faults = {name: chart_faults(v, tri_values, labels, count, edges, edge_chart)
               for name, v in (("shared", values), ("source", s_vals), ("target", t_vals))}
-    better = np.where(faults["source"].total() < faults["target"].total(), 0, 1)
-    tie = faults["source"].total() == faults["target"].total()
-    better = np.where(tie, 0 if blend < 0.5 else 1, better)
+    # the better piece of each chart: injective first (folds and crossings), then the fewest
+    # degenerate triangles, then the end of the morph the blend is nearer to
+    def rank(f):
+        return (f.flipped + f.crossings) * (len(tri_values) + 1) + f.degenerate
+
+    r_src, r_tgt = rank(faults["source"]), rank(faults["target"])
+    better = np.where(r_src == r_tgt, 0 if blend < 0.5 else 1, np.where(r_src < r_tgt, 0, 1))
     worse = np.zeros(count, dtype=bool)
     for c in range(count):
         best = faults["source"] if better[c] == 0 else faults["target"]
