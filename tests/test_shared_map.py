@@ -146,7 +146,9 @@ def test_repair_never_ends_worse_than_its_start():
     tri_values = ci[case.tris.corners]
     start = case.source.values.copy()
     end = start.copy()
-    end[:, 0] = 1.0 - end[:, 0]  # mirrored: every triangle turns over on the way
+    fold = 0.65
+    end[:, 0] = np.where(end[:, 0] > fold, 2 * fold - end[:, 0], end[:, 0])  # the right part folded over
+    assert count_orientation(end[tri_values])[0] > 0
     values, step, _rounds = repair_chart(start, end, tri_values, lambda stiff, s: end)
     assert 0.0 <= step < 1.0
     assert count_orientation(values[tri_values])[0] == 0

@@ -70,14 +70,14 @@ def two_islands_opposite(n: int = 16, grow_left: float = 1.0) -> Case:
 
 def twisted_island(n: int = 24, twist: float = 170.0) -> Case:
     """One island; the target is the source twisted: turned by ``twist`` degrees at its
-    centre, falling to none at its rim. A linear blend folds the middle."""
+    centre, falling to none at its rim. Past about 200 degrees a linear blend folds the middle."""
     points, counts, indices, xy = grid(n, n)
     d = xy - 0.5
     r = np.sqrt((d**2).sum(axis=1))
     turn = np.radians(twist) * np.clip(1.0 - r / 0.5, 0.0, 1.0) ** 2
     c, s = np.cos(turn), np.sin(turn)
     tgt = np.stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]], axis=1) * 0.9 + 0.5
-    return Case("one island, locally twisted", points, counts, indices, _uvset(xy * 0.9 + 0.05), _uvset(tgt))
+    return Case(f"one island, twisted {twist:g} deg", points, counts, indices, _uvset(xy * 0.9 + 0.05), _uvset(tgt))
 
 
 def mirrored_island(n: int = 16) -> Case:
@@ -185,6 +185,7 @@ def large(n: int = 224) -> Case:
 CORPUS = {
     "opposite": two_islands_opposite,
     "twisted": twisted_island,
+    "twisted_fold": lambda: twisted_island(24, twist=400.0),
     "mirrored": mirrored_island,
     "differently_cut": differently_cut,
     "large": large,

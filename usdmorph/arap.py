@@ -173,6 +173,20 @@ def ideal_jacobians(j_src: np.ndarray, j_tgt: np.ndarray, good_src: np.ndarray, 
     return out
 
 
+def _rotation_of(m: np.ndarray) -> np.ndarray:
+    """(t, 2, 2) the rotation of each 2x2 map's polar decomposition (det > 0 assumed)."""
+    gamma = np.arctan2(m[:, 1, 0] - m[:, 0, 1], m[:, 0, 0] + m[:, 1, 1])
+    c, s = np.cos(gamma), np.sin(gamma)
+    return np.stack([np.stack([c, -s], axis=1), np.stack([s, c], axis=1)], axis=1)
+
+
+def turned_like(turn: np.ndarray, shape: np.ndarray) -> np.ndarray:
+    """(t, 2, 2): the stretch of ``shape`` with the rotation of ``turn`` (polar decompositions)."""
+    r_shape = _rotation_of(shape)
+    stretch = np.einsum("tji,tjk->tik", r_shape, shape)  # R^T J
+    return np.einsum("tij,tjk->tik", _rotation_of(turn), stretch)
+
+
 def solve(tri_values: np.ndarray, count: int, grad: np.ndarray, weight: np.ndarray, ideal: np.ndarray,
           start: np.ndarray) -> np.ndarray:
     """(count, 2) st minimising sum weight * |U^T G - ideal|^2, plus a vanishing pull to

@@ -19,10 +19,12 @@ from .uvmap import islands, signed_areas
 
 def degenerate_mask(tri_st: np.ndarray) -> np.ndarray:
     """(t,) bool: triangles with no reliable orientation (see ``uvmap._orientation``)."""
-    areas = signed_areas(tri_st)
-    edges = np.stack([tri_st[:, 1] - tri_st[:, 0], tri_st[:, 2] - tri_st[:, 1], tri_st[:, 0] - tri_st[:, 2]], axis=1)
-    longest2 = (edges**2).sum(axis=-1).max(axis=1) if len(tri_st) else np.zeros(0)
-    return 2.0 * np.abs(areas) <= 1e-6 * longest2 + 2.4e-7 * np.sqrt(longest2)
+    a = tri_st[:, 1] - tri_st[:, 0]
+    b = tri_st[:, 2] - tri_st[:, 0]
+    c = b - a
+    twice_area = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+    longest2 = np.maximum(np.maximum(np.einsum("ij,ij->i", a, a), np.einsum("ij,ij->i", b, b)), np.einsum("ij,ij->i", c, c))
+    return twice_area <= 1e-6 * longest2 + 2.4e-7 * np.sqrt(longest2)
 
 
 def chart_orientation(tri_st: np.ndarray, labels: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:

@@ -145,13 +145,16 @@ class Repair:
 
 
 def repair_chart(values_start: np.ndarray, values_end: np.ndarray, tri_values: np.ndarray,
-                 resolve, rounds: int = 4) -> tuple[np.ndarray, float, int]:
-    """Move one chart's values from an injective ``values_start`` towards ``values_end``.
+                 resolve, rounds: int = 6) -> tuple[np.ndarray, float, int]:
+    """Remove the folds of one chart's layout ``values_end``, no worse than ``values_start``.
 
     ``tri_values`` (t, 3) indexes the chart's values; ``resolve(stiff, start_values)`` returns
-    a new end layout in which the ``stiff`` triangles keep their start shape. Returns (values,
-    step along the last path, rounds used); the result has no more folds, degenerate
-    triangles or boundary crossings than the start.
+    a new layout in which the ``stiff`` triangles keep their start stretch (turned like the
+    interpolation wants them). First the triangles that fold, and their neighbours, stiffen
+    round by round until the layout is clean; if that does not do it, the chart moves from
+    ``values_start`` towards the last layout as far as it stays injective. Returns (values,
+    step along that path (1: the clean layout itself), rounds used); the result has no more
+    folds, degenerate triangles or boundary crossings than the start.
     """
     tri0 = values_start[tri_values]
     area0 = signed_areas(tri0)
@@ -161,26 +164,30 @@ def repair_chart(values_start: np.ndarray, values_end: np.ndarray, tri_values: n
     edges = boundary_edges(tri_values)
     edge_chart = np.zeros(len(edges), dtype=np.int64)
     base = chart_faults(values_start, tri_values, labels, 1, edges, edge_chart)
+
+    def no_worse(values) -> bool:
+        f = chart_faults(values, tri_values, labels, 1, edges, edge_chart)
+        return f.crossings[0] <= base.crossings[0] and f.flipped[0] <= base.flipped[0] \
+            and f.degenerate[0] <= base.degenerate[0]
+
     stiff = np.zeros(len(tri_values), dtype=bool)
     end = values_end
     used = 0
-    step = 0.0
     for used in range(1, rounds + 1):
-        step, limiting = safe_step(tri0, end[tri_values], orientation, good0 & (np.abs(area0) > 0))
-        if step >= 1.0 or used == rounds:
-            break
-        stiff |= limiting
-        # the triangles next to the limiting ones stiffen too, so the fold cannot move over
-        near = np.isin(tri_values, np.unique(tri_values[limiting])).any(axis=1)
-        stiff |= near
+        if no_worse(end):
+            return end, 1.0, used - 1
+        _dom, good = chart_orientation(end[tri_values], labels, 1)
+        bad = ~good
+        # the folding triangles and two rings around them stiffen, so the fold cannot move over
+        for _ring in range(2):
+            bad = np.isin(tri_values, np.unique(tri_values[bad])).any(axis=1)
+        stiff |= bad
         end = resolve(stiff, values_start)
+    step, _limiting = safe_step(tri0, end[tri_values], orientation, good0 & (np.abs(area0) > 0))
     step = 0.98 * step if step < 1.0 else 1.0
-    out = values_start + step * (end - values_start)
     for _ in range(30):  # the boundary must not cross itself more than it did at the start
-        faults = chart_faults(out, tri_values, labels, 1, edges, edge_chart)
-        if faults.crossings[0] <= base.crossings[0] and faults.flipped[0] <= base.flipped[0] \
-                and faults.degenerate[0] <= base.degenerate[0]:
+        out = values_start + step * (end - values_start)
+        if no_worse(out):
             return out, step, used
         step *= 0.5
-        out = values_start + step * (end - values_start)
     return values_start.copy(), 0.0, used

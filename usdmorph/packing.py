@@ -202,14 +202,15 @@ def _xatlas(pts: np.ndarray, tri: np.ndarray, tri_piece: np.ndarray, size: int, 
         atlas.generate(xatlas.ChartOptions(), options)
         return atlas
 
-    atlas = run(0.0, resolution)  # xatlas's own scale for the resolution: the tightest when it fits
-    tpu = float(atlas.texels_per_unit)
-    w, h = int(atlas.width), int(atlas.height)
-    fits = atlas.atlas_count == 1 and max(w, h) <= 1.03 * resolution and pad * size / max(w, h) >= want - 1e-9
-    for _attempt in range(0 if fits else 8):
+    # a first scale from the charts' area at a typical packing efficiency, then corrected once
+    # or twice from the atlas xatlas made (each run costs about a quarter second at 100k faces)
+    area = float(np.abs(signed_areas(pts[tri])).sum())
+    tpu = resolution * math.sqrt(0.6 / area) if area > 0 else 1.0
+    for _attempt in range(8):
         atlas = run(tpu, 0)
         w, h = int(atlas.width), int(atlas.height)
-        if max(w, h) > 1.03 * resolution:
+        # xatlas's atlas grows in steps, not in proportion: within 85-103 % of the size is kept
+        if max(w, h) > 1.03 * resolution or max(w, h) < 0.85 * resolution:
             tpu *= 0.99 * resolution / max(w, h)
         elif pad * size / max(w, h) < want - 1e-9:
             pad += 1

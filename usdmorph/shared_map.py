@@ -70,7 +70,8 @@ def _arap_layout(s_vals, t_vals, tri_values, labels, count, k, rest, area3d, ble
         ``stiff`` ones held to their shape in ``start_values``."""
         g = grad[tri_ids]
         want = ideal[tri_ids].copy()
-        want[stiff] = arap.jacobians(start_values[local_tri[stiff]], g[stiff])
+        # held: the start's stretch, turned the way the interpolation turns the triangle
+        want[stiff] = arap.turned_like(want[stiff], arap.jacobians(start_values[local_tri[stiff]], g[stiff]))
         w = weight[tri_ids] * np.where(stiff, 10.0, 1.0)
         return arap.solve(local_tri, len(start_values), g, w, want, start_values)
 
