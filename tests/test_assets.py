@@ -32,7 +32,7 @@ def test_real_model_with_a_rotated_copy(model, tmp_path):
     assert row["agreement_mean_abs"] < 0.01, row
 
 
-def test_real_model_with_an_xatlas_copy_runs_and_reports_its_folds(tmp_path):
+def test_real_model_with_an_xatlas_copy_gets_a_shared_map_without_folds(tmp_path):
     pytest.importorskip("xatlas")
     import try_assets
 
@@ -41,4 +41,9 @@ def test_real_model_with_an_xatlas_copy_runs_and_reports_its_folds(tmp_path):
     assert row["validator_errors"] == 0 and row["materialx_errors"] == 0
     assert row["contract_errors"] == [], row
     assert row["triangles"] == 2472
-    assert row["input_flipped"][1] > 0  # xatlas's charts are not all oriented alike: the count sees it
+    assert row["input_flipped"][1] > 0  # the copy's quads split by xatlas fold in its own map
+    # the arap shared map folds nothing and overlaps nothing, where rotate folds hundreds
+    assert row["flipped"] == 0 and row["overlap"] == 0.0 and row["degenerate"] == 0
+    rotate = try_assets.run_one("teapot", "xatlas", str(tmp_path / "work"), 256, str(tmp_path / "out"), "rotate")
+    assert rotate["flipped"] > 100
+    assert max(row["angle_p95"]) < max(rotate["angle_p95"]) and max(row["area_p95"]) < max(rotate["area_p95"])

@@ -106,7 +106,7 @@ def test_similar_pieces_give_an_undistorted_map():
 
 # -- the guarantee and the repair ------------------------------------------------------------
 
-@pytest.mark.parametrize("name", ["opposite", "twisted", "mirrored", "differently_cut"])
+@pytest.mark.parametrize("name", ["opposite", "twisted", "twisted_fold", "mirrored", "differently_cut"])
 def test_arap_keeps_the_guarantee_on_the_corpus(name):
     case = uv_cases.CORPUS[name]()
     shared = shared_of(case)
@@ -114,7 +114,7 @@ def test_arap_keeps_the_guarantee_on_the_corpus(name):
     assert shared.quality["overlap"] == 0.0 and shared.flipped == 0
 
 
-@pytest.mark.parametrize("name", ["opposite", "twisted", "mirrored", "differently_cut"])
+@pytest.mark.parametrize("name", ["opposite", "twisted", "twisted_fold", "mirrored", "differently_cut"])
 def test_arap_distorts_no_more_than_rotate(name):
     """An interpolated map trades distortion against one input for distortion against the
     other, so the measure is the worse of the two (95th percentiles)."""
@@ -129,14 +129,31 @@ def test_arap_distorts_no_more_than_rotate(name):
 
 
 def test_where_plain_interpolation_folds_the_shared_map_does_not():
-    case = uv_cases.twisted_island(24, twist=400.0)
+    case = uv_cases.CORPUS["twisted_fold"]()  # a 300 degree twist; both input maps clean
     plain = 0.5 * (case.source.corners() + case.target.corners())
-    assert count_orientation(plain[case.tris.corners])[0] > 20  # the linear blend folds
-    assert shared_of(case, "rotate").flipped > 20  # and so does the thesis's method
+    assert count_orientation(plain[case.tris.corners])[0] > 100  # the linear blend folds
+    rotate = shared_of(case, "rotate")
+    assert rotate.flipped > 100  # and so does the thesis's method
     shared = shared_of(case)
     guarantee_holds(shared, case)
     assert shared.flipped == 0 and shared.degenerate == 0
-    assert shared.repaired_charts >= 1 and shared.quality["repaired_charts"]["count"] >= 1
+    for role in ("source", "target"):
+        for kind in ("angle", "area"):
+            assert (shared.quality["inputs"][role]["distortion"][kind]["p95"]
+                    < rotate.quality["inputs"][role]["distortion"][kind]["p95"])
+
+
+def test_a_chart_the_interpolation_folds_is_repaired():
+    """A 400 degree twist on a coarse mesh: the target map itself folds (68 triangles), and so
+    does the interpolation; the repair starts from the clean source piece."""
+    case = uv_cases.twisted_island(24, twist=400.0)
+    assert shared_of(case, "rotate").flipped > 20
+    shared = shared_of(case)
+    assert shared.quality["inputs"]["target"]["flipped_triangles"] > 0
+    guarantee_holds(shared, case)
+    assert shared.flipped == 0 and shared.degenerate == 0
+    assert shared.repaired_charts == shared.quality["repaired_charts"]["count"] == 1
+    assert shared.quality["repaired_charts"]["charts"][0]["start"] == "source"
 
 
 def test_repair_never_ends_worse_than_its_start():

@@ -185,8 +185,9 @@ def large(n: int = 224) -> Case:
 CORPUS = {
     "opposite": two_islands_opposite,
     "twisted": twisted_island,
-    "twisted_fold": lambda: twisted_island(24, twist=400.0),
+    "twisted_fold": lambda: twisted_island(48, twist=300.0),
     "mirrored": mirrored_island,
     "differently_cut": differently_cut,
     "large": large,
+    "differently_cut_100k": lambda: differently_cut(160, 320),
 }

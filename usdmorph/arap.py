@@ -140,6 +140,28 @@ def unwrap_angles(gamma: np.ndarray, use: np.ndarray, adjacency, labels: np.ndar
     return out - 2.0 * np.pi * turns[labels]
 
 
+#: a triangle stretched more than this against its 3D shape (s1 / s2), or scaled more than
+#: this against its chart's typical triangle, is taken as broken in that map, not as a shape
+#: to interpolate towards (a quad whose corners an exporter took from two different charts)
+MAX_ANISOTROPY = 25.0
+MAX_SCALE_RATIO = 10.0
+
+
+def plausible(jac: np.ndarray, labels: np.ndarray, count: int, weight: np.ndarray) -> np.ndarray:
+    """(t,) bool: triangles whose Jacobian (rest -> map) is no outlier of its chart."""
+    sv = np.linalg.svd(jac, compute_uv=False)
+    s1, s2 = sv[:, 0], sv[:, 1]
+    scale = np.sqrt(np.maximum(s1 * s2, 0.0))
+    ok = (s2 > 0) & (s1 <= MAX_ANISOTROPY * np.maximum(s2, 1e-300))
+    # the chart's typical scale: the weighted median is costly per chart, the weighted mean
+    # of log scale over its plausible-looking triangles does as well for outliers this large
+    logs = np.log(np.where(scale > 0, scale, 1.0))
+    w = np.where(ok, weight, 0.0)
+    wsum = np.bincount(labels, weights=w, minlength=count)
+    mean = np.bincount(labels, weights=w * logs, minlength=count) / np.where(wsum > 0, wsum, 1.0)
+    return ok & (np.abs(logs - mean[labels]) <= np.log(MAX_SCALE_RATIO))
+
+
 def ideal_jacobians(j_src: np.ndarray, j_tgt: np.ndarray, good_src: np.ndarray, good_tgt: np.ndarray,
                     blend: float, unwrap=None) -> np.ndarray:
     """(t, 2, 2): the Jacobian each triangle should have at ``blend`` (module docstring).

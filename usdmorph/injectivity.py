@@ -33,9 +33,10 @@ def _orient(ax, ay, bx, by, cx, cy):
 
 
 @numba.njit(cache=True, nogil=True)
-def _crossings(values, edges, chart, order, count):
+def _crossings(values, edges, chart, order, count, crossed):
     """Per chart, the number of pairs of its boundary edges that properly cross (edges
-    sorted by chart then by smallest x in ``order``; a sweep in x within each chart)."""
+    sorted by chart then by smallest x in ``order``; a sweep in x within each chart);
+    ``crossed`` (m,) is set for every edge of such a pair."""
     out = np.zeros(count, dtype=np.int64)
     m = len(order)
     for oi in range(m):
@@ -62,17 +63,23 @@ def _crossings(values, edges, chart, order, count):
             d4 = _orient(cx, cy, dx, dy, bx, by)
             if ((d1 > 0 and d2 < 0) or (d1 < 0 and d2 > 0)) and ((d3 > 0 and d4 < 0) or (d3 < 0 and d4 > 0)):
                 out[chart[i]] += 1
+                crossed[i] = True
+                crossed[j] = True
     return out
 
 
-def boundary_crossings(values: np.ndarray, edges: np.ndarray, edge_chart: np.ndarray, count: int) -> np.ndarray:
-    """(count,) crossing boundary-edge pairs of each chart, for st ``values`` (k, 2)."""
+def boundary_crossings(values: np.ndarray, edges: np.ndarray, edge_chart: np.ndarray, count: int,
+                       crossed: np.ndarray | None = None) -> np.ndarray:
+    """(count,) crossing boundary-edge pairs of each chart, for st ``values`` (k, 2); marks
+    the edges involved in ``crossed`` (m,) bool when given."""
+    if crossed is None:
+        crossed = np.zeros(len(edges), dtype=bool)
     if len(edges) == 0:
         return np.zeros(count, dtype=np.int64)
     xmin = np.minimum(values[edges[:, 0], 0], values[edges[:, 1], 0])
     order = np.lexsort((xmin, edge_chart)).astype(np.int64)
     return _crossings(np.ascontiguousarray(values, dtype=np.float64), edges.astype(np.int64),
-                      edge_chart.astype(np.int64), order, count)
+                      edge_chart.astype(np.int64), order, count, crossed)
 
 
 @dataclass(frozen=True)
@@ -178,6 +185,10 @@ def repair_chart(values_start: np.ndarray, values_end: np.ndarray, tri_values: n
             return end, 1.0, used - 1
         _dom, good = chart_orientation(end[tri_values], labels, 1)
         bad = ~good
+        crossed = np.zeros(len(edges), dtype=bool)
+        boundary_crossings(end, edges, edge_chart, 1, crossed)
+        if np.any(crossed):  # the triangles along a boundary that crosses itself
+            bad |= np.isin(tri_values, np.unique(edges[crossed])).any(axis=1)
         # the folding triangles and two rings around them stiffen, so the fold cannot move over
         for _ring in range(2):
             bad = np.isin(tri_values, np.unique(tri_values[bad])).any(axis=1)

@@ -55,9 +55,11 @@ def _arap_layout(s_vals, t_vals, tri_values, labels, count, k, rest, area3d, ble
     re-solves one chart with some triangles held to a given shape (for the repair)."""
     grad = arap.gradient_basis(rest, area3d)
     s_tri, t_tri = s_vals[tri_values], t_vals[tri_values]
+    j_s, j_t = arap.jacobians(s_tri, grad), arap.jacobians(t_tri, grad)
     _d, good_s = chart_orientation(s_tri, labels, count)
     _d, good_t = chart_orientation(t_tri, labels, count)
-    j_s, j_t = arap.jacobians(s_tri, grad), arap.jacobians(t_tri, grad)
+    good_s &= arap.plausible(j_s, labels, count, area3d)
+    good_t &= arap.plausible(j_t, labels, count, area3d)
     adjacency = arap.triangle_adjacency(tri_values)
     ideal = arap.ideal_jacobians(j_s, j_t, good_s, good_t, blend,
                                  unwrap=lambda gamma, use: arap.unwrap_angles(gamma, use, adjacency, labels, area3d))
