@@ -324,3 +324,23 @@ def test_overlap_counts_texels_covered_twice_and_not_shared_edges():
     assert overlap(square, (64, 64)) == 0.0  # the diagonal runs through texel centres
     doubled = np.concatenate([square, square[:1]])
     assert overlap(doubled, (64, 64)) == pytest.approx(0.5, abs=0.03)
+
+
+def test_faces_whose_uv_indices_say_no_value_are_refused_with_the_prim_named(tmp_path):
+    """An index of -1 is how some exporters write "this face has no UVs": refused (65), one
+    line, naming the file, the prim and the index."""
+    case = uv_cases.two_islands_opposite(4)
+    s, t = _write_case(str(tmp_path / "in"), case)
+    from pxr import Usd, UsdGeom, Vt
+
+    stage = Usd.Stage.Open(t)
+    pv = UsdGeom.PrimvarsAPI(stage.GetPrimAtPath("/Tgt/Mesh")).GetPrimvar("st")
+    idx = list(pv.GetIndices())
+    idx[8:12] = [-1] * 4
+    pv.SetIndices(Vt.IntArray(idx))
+    stage.Save()
+    with pytest.raises(usdmorph.UsdMorphError) as err:
+        usdmorph.morph(s, t, str(tmp_path / "m.usdc"))
+    assert err.value.exit_code == 65
+    assert "</Tgt/Mesh>" in err.value.message and "indices[8] = -1" in err.value.message
+    assert not (tmp_path / "m.usdc").exists()

@@ -2,10 +2,10 @@
 
     import usdmorph
     result = usdmorph.morph("cat.usda", "elephant.usda", "morph/cat_to_elephant.usdc")
-    print(result.report["shared_uv"]["rotation_degrees"])
+    print(result.report["shared_uv"]["quality"]["flipped_triangles"])
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 from .errors import ExitCode, UsdMorphError  # noqa: E402
 

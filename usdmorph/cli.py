@@ -53,7 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--fallback-keys", type=int, default=5, metavar="K", help="pre-blended keys for the UsdPreviewSurface fallback (default 5)")
     g.add_argument("--material-interface", action="store_true", help="put the time-sampled mix weight on a Material input")
     g = p.add_argument_group("reporting")
-    g.add_argument("--report", metavar="FILE.json", help="write what was read, the estimated rotation, flips, sizes and timings")
+    g.add_argument("--report", metavar="FILE.json", help="write what was read, the shared map's quality (charts, folds, overlap, distortion, density), sizes and timings")
     g.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
     g.add_argument("--debug-images", metavar="DIR", help="write PNG pictures of the UV maps and warped textures")
     g.add_argument("--read-timeout", type=float, default=120.0, metavar="S",
