@@ -35,3 +35,24 @@ def interior_points(tri_a: np.ndarray, tri_b: np.ndarray, n: int, seed: int = 0,
 def psnr(a: np.ndarray, b: np.ndarray, peak: float = 1.0) -> float:
     mse = float(np.mean((np.asarray(a, float) - np.asarray(b, float)) ** 2))
     return float("inf") if mse == 0 else 10.0 * np.log10(peak * peak / mse)
+
+
+def at_texel_centres(coverage, input_tri: np.ndarray, margin: int = 4):
+    """The interior texels of a coverage (``margin`` texels inside the islands) and the st in
+    the input map their centres stand for: (mask (h, w) bool, st (n, 2))."""
+    from scipy import ndimage
+
+    interior = ndimage.binary_erosion(coverage.inside, iterations=margin)
+    k = coverage.tri_id[interior]
+    st = np.einsum("nj,njc->nc", coverage.bary[interior].astype(np.float64), input_tri[k])
+    return interior, st
+
+
+def sharp_pattern(st: np.ndarray, cycles: float = 100.0) -> np.ndarray:
+    """A colour field of st with detail at ``cycles`` periods across the texture (about 20
+    texels a period at 2048²): bilinear lookups lose about 50 dB on it, sharper filters less."""
+    s, t = st[..., 0], st[..., 1]
+    f = cycles
+    return np.stack([0.5 + 0.4 * np.sin(2 * np.pi * f * s) * np.cos(2 * np.pi * f * 0.7 * t),
+                     0.5 + 0.4 * np.cos(2 * np.pi * (f * 0.8 * s + f * 0.5 * t)),
+                     0.5 + 0.3 * np.sin(2 * np.pi * f * 1.1 * (s - t))], axis=-1)

@@ -23,7 +23,9 @@ sys.path.insert(0, os.path.join(ROOT, "tools"))
 def test_real_model_with_a_rotated_copy(model, tmp_path):
     import try_assets
 
-    row = try_assets.run_one(model, "similar", str(tmp_path / "work"), 256, str(tmp_path / "out"))
+    # 512²: at 256² the teapot's hard-edged checker, resampled twice along different paths
+    # (OpenImageIO for the copy, usdmorph for both warps), differs by more than the warp does
+    row = try_assets.run_one(model, "similar", str(tmp_path / "work"), 512, str(tmp_path / "out"))
     assert row["exit"] == 0, row
     assert row["rotation_deg"] == pytest.approx(150.0, abs=0.01)
     assert row["flipped"] <= min(row["input_flipped"]) and row["degenerate"] <= max(row["input_degenerate"])

@@ -183,3 +183,36 @@ def test_exit_codes_are_documented_in_the_readme():
 
     for code in ExitCode:
         assert f"| {int(code)} " in readme, code
+
+
+def test_the_cli_offers_exactly_what_the_library_does():
+    from usdmorph import image_io
+    from usdmorph.cli import build_parser
+    from usdmorph.shared_map import UV_METHODS
+    from usdmorph.warp import FILTERS
+
+    actions = {a.dest: a for a in build_parser()._actions}
+    assert set(actions["filter"].choices) == set(FILTERS)
+    assert set(actions["uv_method"].choices) == set(UV_METHODS)
+    assert set(actions["compression"].choices) == set(image_io.EXR_COMPRESSIONS)
+
+
+def test_tiled_mipmapped_exrs_with_another_compression(tmp_path, samples, capsys):
+    import OpenImageIO as oiio
+
+    out = tmp_path / "m.usdc"
+    report = tmp_path / "r.json"
+    code, _o, err = run([*_box(samples), "-o", out, "--tiled", "--compression", "zstd", "--report", report], capsys)
+    assert code == 0, err
+    data = json.loads(report.read_text())
+    assert data["exr"] == {"half": True, "compression": "zstd", "tiled_mipmapped": True}
+    for path in data["textures"]:
+        inp = oiio.ImageInput.open(path)
+        spec = inp.spec()
+        assert (spec.tile_width, spec.tile_height) == (64, 64) and spec.get_string_attribute("compression") == "zstd"
+        levels = 0
+        while inp.seek_subimage(0, levels):
+            levels += 1
+        inp.close()
+        assert levels == 9  # 256 down to 1
+        assert spec.get_string_attribute("software").startswith("usdmorph")

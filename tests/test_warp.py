@@ -134,3 +134,94 @@ def test_the_parallel_raster_equals_one_sequential_pass():
         numba.set_num_threads(before)
     for a, b in zip(one, many):
         assert np.array_equal(a, b)
+
+
+# -- filters, minification, gutter ------------------------------------------------------------
+
+def _turned_sheet(n=32, angle=33.0, scale=0.9):
+    """A sheet whose shared map is its own map turned by ``angle`` and scaled: returns
+    (shared triangles, input triangles)."""
+    _p, counts, indices, base = grid_mesh(n, n)
+    tris = triangulate(counts)
+    src = base[indices][tris.corners] * 0.9 + 0.05
+    shared = similarity(base, angle, scale)[indices][tris.corners]
+    return shared, src
+
+
+@pytest.mark.parametrize("f", ["bilinear", "bicubic", "lanczos3"])
+def test_every_filter_keeps_a_constant_constant_even_when_shrinking(f):
+    shared, src = _turned_sheet(scale=0.3)  # the texture is shrunk about 3x: supersampled
+    cov = compute_coverage(shared, (96, 96))
+    out = warp_texture(np.full((256, 256, 3), 0.7, np.float32), cov, src, filter=f)
+    assert np.allclose(out, 0.7, atol=1e-5)
+
+
+@pytest.mark.parametrize("f", ["bicubic", "lanczos3"])
+def test_sharp_filters_return_the_input_under_the_identity(f):
+    img = np.random.default_rng(3).random((40, 40, 3), dtype=np.float32)
+    cov = compute_coverage(SQUARE, (40, 40))
+    out = warp_texture(img, cov, SQUARE, filter=f)
+    assert np.abs(out - img).max() < 1e-5
+
+
+def test_bicubic_is_sharp_where_bilinear_blurs():
+    """At equal resolution, on a pattern with detail every ~20 texels, measured at texel
+    centres against the exact answer: bicubic (the default) >= 65 dB and far above bilinear."""
+    from fidelity import at_texel_centres, sharp_pattern
+
+    size = 512
+    shared, src = _turned_sheet()
+    cov = compute_coverage(shared, (size, size))
+    tex = sharp_pattern(texel_centres(size, size), cycles=25).astype(np.float32)
+    mask, st_in = at_texel_centres(cov, src)
+    exact = sharp_pattern(st_in, cycles=25)
+    db = {f: psnr(warp_texture(tex, cov, src, filter=f)[mask], exact) for f in ("nearest", "bilinear", "bicubic", "lanczos3")}
+    print({k: round(v, 1) for k, v in db.items()})
+    assert db["bicubic"] >= 65.0 and db["bicubic"] > db["bilinear"] + 15.0, db
+    assert db["lanczos3"] > db["bilinear"] + 5.0 and db["bilinear"] > db["nearest"] + 6.0, db
+
+
+def test_a_one_texel_checker_shrunk_four_times_does_not_alias():
+    shared, src = _turned_sheet(angle=0.0, scale=0.25)  # 0.9 of the texture into 0.225 of the output
+    size = 256
+    cov = compute_coverage(shared, (size, size))
+    x = np.arange(size)
+    checker = ((x[:, None] + x[None, :]) % 2).astype(np.float32)[..., None].repeat(3, axis=2)
+    inside = np.zeros((size, size), bool)
+    inside[cov.inside] = True
+    from scipy import ndimage
+
+    inner = ndimage.binary_erosion(inside, iterations=3)
+    good = warp_texture(checker, cov, src, filter="bicubic")
+    assert np.abs(good[inner] - 0.5).max() < 0.02  # the average grey, everywhere
+    plain = warp_texture(checker, cov, src, filter="bicubic", supersample=False)
+    assert np.abs(plain[inner] - 0.5).max() > 0.2  # one lookup per texel aliases
+
+
+def test_gutter_takes_the_islands_colours_at_every_mip_level():
+    """Push-pull fill: a constant texture stays constant in the whole image, so box-filtered
+    mip levels 0-4 of it stay constant too (no dark bleeding at island borders)."""
+    shared, src = _turned_sheet(n=8, scale=0.4)
+    cov = compute_coverage(shared, (128, 128))
+    assert (cov.tri_id < 0).mean() > 0.5  # mostly gutter
+    out = warp_texture(np.full((64, 64, 3), 0.3, np.float32), cov, src)
+    level = out
+    for _mip in range(5):
+        assert np.allclose(level, 0.3, atol=1e-5)
+        level = level.reshape(level.shape[0] // 2, 2, level.shape[1] // 2, 2, 3).mean(axis=(1, 3))
+
+
+def test_push_pull_keeps_known_texels_and_blends_between_neighbours():
+    from usdmorph.warp import fill_gutter
+
+    img = np.zeros((16, 16, 3), np.float32)
+    known = np.zeros((16, 16), bool)
+    img[:, :4] = (1, 0, 0)
+    img[:, 12:] = (0, 0, 1)
+    known[:, :4] = known[:, 12:] = True
+    before = img.copy()
+    fill_gutter(img, known)
+    assert np.array_equal(img[known], before[known])
+    gap = img[:, 4:12]
+    assert np.all(gap.sum(axis=-1) > 0.99) and np.all(gap[..., 1] == 0)  # red-blue mixes, no black
+    assert gap[:, 0, 0].mean() > gap[:, -1, 0].mean()  # redder near the red island

@@ -45,8 +45,14 @@ def build_parser() -> argparse.ArgumentParser:
                    "rotate: the thesis's one global rotation and linear blend (default: arap)")
     g.add_argument("--uv-blend", type=float, default=0.5, metavar="T", help="0 = like the source map, 1 = like the target map (default 0.5)")
     g.add_argument("--texture-size", type=int, metavar="N", help="warped texture size NxN (default: the larger input)")
-    g.add_argument("--filter", default="bilinear", choices=["bilinear", "nearest"], help="texture lookup filter (default: bilinear)")
+    g.add_argument("--filter", default="bicubic", choices=["bicubic", "lanczos3", "bilinear", "nearest"],
+                   help="texture lookup: bicubic (Catmull-Rom, default), lanczos3, bilinear, or nearest (the thesis's copy); "
+                   "all but nearest are supersampled where the shared map shrinks the texture")
     g.add_argument("--float", dest="half", action="store_false", help="write 32-bit float EXRs instead of half")
+    g.add_argument("--compression", default="zip", choices=["zip", "zips", "piz", "dwaa", "dwab", "zstd", "rle", "none"],
+                   help="EXR compression (default: zip, lossless; dwaa/dwab are lossy)")
+    g.add_argument("--tiled", action="store_true",
+                   help="write tiled (64x64), MIP-mapped EXRs, what farm renderers read fastest")
     g = p.add_argument_group("animation and shading")
     g.add_argument("--frames", default="1:48", metavar="START:END", help="frame range of the morph (default 1:48)")
     g.add_argument("--fps", type=float, default=24.0, help="frames per second (default 24)")
@@ -102,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
             uv_method=args.uv_method, uv_blend=args.uv_blend, texture_size=args.texture_size,
             frames=args.frames, fps=args.fps, fallback_keys=args.fallback_keys,
             material_interface=args.material_interface, filter=args.filter, half=args.half,
+            compression=args.compression, tiled=args.tiled,
             force=args.force, debug_images=args.debug_images, report=args.report, threads=args.threads,
             read_timeout=args.read_timeout, read_memory_mb=args.read_memory_mb, wait_lock=args.wait_lock,
         )

@@ -168,23 +168,32 @@ def _read_texture(path: str, origin: str = "", color_space: str = "auto") -> Ima
     return Image(path=path, pixels=rgb, source_format=f"{fmt} {spec.format}", source_color_space=decoded_as)
 
 
-def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = None, half: bool = True) -> None:
-    """Write (h, w, 3) float32 scene-linear as a zip-compressed scanline EXR (R, G, B).
+#: EXR compressions offered (``--compression``); zip is lossless and what most pipelines expect
+EXR_COMPRESSIONS = ("zip", "zips", "piz", "dwaa", "dwab", "zstd", "rle", "none")
+TILE = 64
+
+
+def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = None, half: bool = True,
+              compression: str = "zip", tiled: bool = False) -> None:
+    """Write (h, w, 3) float32 scene-linear as an EXR (R, G, B): scanlines, or 64x64 tiles with
+    a full MIP pyramid (2x2 box-filtered levels down to 1x1) when ``tiled``, what farm
+    renderers read fastest.
 
     No DateTime or host data is stamped, so equal pixels give equal bytes (faults.md R11).
     """
     data = np.asarray(pixels, dtype=np.float32)
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    if half and data.size and (data.max() > 65504.0 or data.min() < -65504.0):
+        data = np.clip(data, -65504.0, 65504.0)  # beyond half's range: clamp, never inf
+    if tiled:
+        _write_tiled_exr(path, data, metadata or {}, half, compression)
+        return
+    header = {"compression": _EXR_CODES[compression], "type": OpenEXR.scanlineimage}
     for key, value in sorted((metadata or {}).items()):
         header[key] = str(value)
 
     def plane(i: int) -> np.ndarray:
         p = np.ascontiguousarray(data[..., i])
-        if not half:
-            return p
-        if p.size and (p.max() > 65504.0 or p.min() < -65504.0):
-            p = np.clip(p, -65504.0, 65504.0)  # beyond half's range: clamp, never inf
-        return p.astype(np.float16)
+        return p.astype(np.float16) if half else p
 
     # numpy's float16 conversion releases the GIL: one plane per thread
     with ThreadPoolExecutor(max_workers=3) as pool:
@@ -194,6 +203,34 @@ def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = N
         OpenEXR.File(header, channels).write(path)
     except Exception as exc:  # noqa: BLE001 - OpenEXR raises RuntimeError/OSError alike
         raise WriteError(f"cannot write {quote_path(path)}: {safe_text(exc)}; check free space and permissions.") from exc
+
+
+_EXR_CODES = {
+    "zip": OpenEXR.ZIP_COMPRESSION, "zips": OpenEXR.ZIPS_COMPRESSION, "piz": OpenEXR.PIZ_COMPRESSION,
+    "dwaa": OpenEXR.DWAA_COMPRESSION, "dwab": OpenEXR.DWAB_COMPRESSION, "zstd": OpenEXR.ZSTD_COMPRESSION,
+    "rle": OpenEXR.RLE_COMPRESSION, "none": OpenEXR.NO_COMPRESSION,
+}
+
+
+def _write_tiled_exr(path: str, data: np.ndarray, metadata: dict, half: bool, compression: str) -> None:
+    """OpenImageIO's maketx: 64x64 tiles, a box-filtered MIP pyramid down to 1x1. The path is
+    a staging file (faults.md D2: OpenImageIO truncates what it writes to)."""
+    buf = oiio.ImageBuf(np.ascontiguousarray(data))
+    spec = buf.specmod()
+    for key, value in sorted(metadata.items()):
+        spec.attribute(key, str(value))
+    spec.attribute("DateTime", "2000:01:01 00:00:00")  # fixed: equal pixels, equal bytes (D13)
+    config = oiio.ImageSpec()
+    config.set_format(oiio.HALF if half else oiio.FLOAT)
+    config.attribute("maketx:filtername", "box")
+    config.attribute("maketx:fileformatname", "openexr")
+    config.attribute("compression", compression)
+    config.attribute("tile_width", TILE)
+    config.attribute("tile_height", TILE)
+    config.attribute("DateTime", "2000:01:01 00:00:00")
+    if not oiio.ImageBufAlgo.make_texture(oiio.MakeTxTexture, buf, path, config):
+        raise WriteError(f"cannot write {quote_path(path)}: {safe_text(oiio.geterror()) or 'maketx failed'}; "
+                         "check free space and permissions.")
 
 
 def write_png(path: str, pixels: np.ndarray, linear: bool = True) -> None:
@@ -214,11 +251,16 @@ def write_png(path: str, pixels: np.ndarray, linear: bool = True) -> None:
 
 
 def verify_exr(path: str, size: tuple[int, int]) -> None:
-    """Re-open a written EXR and decode it whole: the file on disk is complete and of ``size``."""
+    """Re-open a written EXR and decode it whole, every MIP level: the file on disk is complete
+    and of ``size``."""
     inp = oiio.ImageInput.open(path)
     ok = inp is not None and (inp.spec().width, inp.spec().height) == tuple(size)
-    if ok:
-        ok = inp.read_image(0, 0, 0, inp.spec().nchannels, "half") is not None
+    level = 0
+    while ok:
+        ok = inp.read_image(0, level, 0, inp.spec().nchannels, "half") is not None
+        level += 1
+        if not inp.seek_subimage(0, level):
+            break
     if inp is not None:
         inp.close()
     if not ok:

@@ -152,8 +152,10 @@ def morph(
     fps: float = 24.0,
     fallback_keys: int = 5,
     material_interface: bool = False,
-    filter: str = "bilinear",
+    filter: str = "bicubic",
     half: bool = True,
+    compression: str = "zip",
+    tiled: bool = False,
     force: bool = False,
     debug_images: str | None = None,
     report: str | None = None,
@@ -178,6 +180,8 @@ def morph(
         raise UsageError(f"--uv-method {uv_method!r} is unknown; choose from {', '.join(UV_METHODS)}.")
     if filter not in FILTERS:
         raise UsageError(f"--filter {filter!r} is unknown; choose from {', '.join(FILTERS)}.")
+    if compression not in image_io.EXR_COMPRESSIONS:
+        raise UsageError(f"--compression {compression!r} is unknown; choose from {', '.join(image_io.EXR_COMPRESSIONS)}.")
     if not (fps > 0 and np.isfinite(fps)):
         raise UsageError(f"--fps {fps} must be positive.")
     if fallback_keys < 2:
@@ -213,7 +217,7 @@ def morph(
 
 def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar, source_texture, target_texture,
            source_colorspace, target_colorspace, uv_method, uv_blend, texture_size, frames, fps, fallback_keys,
-           material_interface, filter, half, force, debug_images, report, threads, read_timeout, read_memory_mb,
+           material_interface, filter, half, compression, tiled, force, debug_images, report, threads, read_timeout, read_memory_mb,
            wait_lock, isolate, start, end, scratch) -> MorphResult:
     timer = _Timer()
     with timer.step("read_meshes", f"reading {source} and {target}"):
@@ -266,18 +270,18 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     # the first and last keys are the warped textures themselves: only the inner ones are blended
     key_names = [names["source"]] + [f"blend_{k:02d}.exr" for k in range(1, len(keys) - 1)] + [names["target"]]
     texture_files = [*names.values(), *key_names[1:-1]]
-    bytes_per = 2 if half else 4
-    commit.check_free_space(output, len(texture_files) * size * size * 3 * bytes_per
+    bytes_per = (2 if half else 4) * (4 / 3 if tiled else 1)  # a MIP pyramid adds a third
+    commit.check_free_space(output, int(len(texture_files) * size * size * 3 * bytes_per)
                             + 64 * (len(src.points) + len(src.face_indices)) + (1 << 20))
     with commit.Staging(output) as staging:
         with timer.step("write", f"writing {output} and {len(texture_files)} EXRs"):
             tool = f"usdmorph {__version__}"
             for role, img in (("source", src_img), ("target", tgt_img)):
-                image_io.write_exr(staging.texture_path(names[role]), warped[role], half=half,
+                image_io.write_exr(staging.texture_path(names[role]), warped[role], half=half, compression=compression, tiled=tiled,
                                    metadata={"software": tool, "usdmorph:inputTexture": os.path.basename(img.path)})
             for (_t, w), name in list(zip(keys, key_names))[1:-1]:
                 blend = (1.0 - w) * warped["source"] + w * warped["target"]  # thesis eq. 3.13
-                image_io.write_exr(staging.texture_path(name), blend, half=half,
+                image_io.write_exr(staging.texture_path(name), blend, half=half, compression=compression, tiled=tiled,
                                    metadata={"software": tool, "usdmorph:blendWeight": f"{w:.6g}"})
             folder = staging.seal_textures()
             plan = _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
@@ -321,6 +325,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
         "texture_size": [size, size],
         "texel_coverage": round(coverage.covered_fraction, 6),
         "filter": filter,
+        "exr": {"half": half, "compression": compression, "tiled_mipmapped": tiled},
         "frames": [start, end],
         "fps": fps,
         "triangles": int(len(tris.corners)),

@@ -2,8 +2,10 @@
 
 For every texel of the output image: the shared-map triangle K that covers it and the
 barycentric coordinates there (``raster.rasterize``), the same barycentric point of the
-input-map triangle J, and a filtered lookup of the input texture at that point. Texels no
-triangle covers are filled from the nearest covered texel (the gutter).
+input-map triangle J, and a filtered lookup of the input texture at that point (lanczos3,
+Catmull-Rom bicubic, bilinear or the thesis's nearest copy; supersampled over the texel's
+footprint where the map shrinks the texture). Texels within two texels of a triangle take its
+border's colour (``raster`` ring); the rest of the gutter is filled by push-pull.
 """
 
 from __future__ import annotations
@@ -12,11 +14,16 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy import ndimage
 
 from .raster import rasterize
 
-FILTERS = ("bilinear", "nearest")
+FILTERS = ("lanczos3", "bicubic", "bilinear", "nearest")
+#: the separable reconstruction kernels: code, support radius in texels
+_KERNEL = {"nearest": (0, 0), "bilinear": (1, 1), "bicubic": (2, 2), "lanczos3": (3, 3)}
+#: at most this many sub-samples per axis where the shared map shrinks the texture
+MAX_SUPERSAMPLES = 8
+#: stretches up to this much past a whole number of texels round down (see ``supersamples``)
+SUPERSAMPLE_SLACK = 0.25
 WRAP_MODES = ("repeat", "clamp", "mirror", "black")
 _WRAP_CODE = {m: i for i, m in enumerate(WRAP_MODES)}
 
@@ -26,13 +33,13 @@ class Coverage:
     """Where each output texel lands in the shared map (computed once, used for every texture).
 
     tri_id (h, w) int32, -1 for gutter; bary (h, w, 3) float32; inside (h, w) bool;
-    nearest (2, h, w) int index of the nearest texel with a triangle, for the gutter fill.
+    tri_st (t, 3, 2) float64, the shared-map triangles (for the per-triangle Jacobians).
     """
 
     tri_id: np.ndarray
     bary: np.ndarray
     inside: np.ndarray
-    nearest: tuple[np.ndarray, np.ndarray] | None
+    tri_st: np.ndarray | None = None  # (t, 3, 2) the shared-map triangles it was made from
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -53,12 +60,8 @@ def compute_coverage(shared_tri_st: np.ndarray, size: tuple[int, int], ring: flo
     """Rasterise the shared map once. ``size`` is (width, height)."""
     width, height = size
     tri_id, bary, inside = rasterize(shared_tri_st, width, height, ring=ring)
-    hit = tri_id >= 0
-    nearest = None
-    if not hit.all() and hit.any():
-        idx = ndimage.distance_transform_edt(~hit, return_distances=False, return_indices=True)
-        nearest = (idx[0], idx[1])
-    return Coverage(tri_id=tri_id, bary=bary, inside=inside, nearest=nearest)
+    return Coverage(tri_id=tri_id, bary=bary, inside=inside,
+                    tri_st=np.ascontiguousarray(shared_tri_st, dtype=np.float64))
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -80,42 +83,174 @@ def _wrap(i, n, mode):
     return i
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _weight(kind, d):
+    """Kernel weight at distance d texels: 1 bilinear (tent), 2 bicubic (Catmull-Rom,
+    a = -0.5), 3 lanczos3."""
+    d = abs(d)
+    if kind == 1:
+        return max(0.0, 1.0 - d)
+    if kind == 2:
+        if d < 1.0:
+            return (1.5 * d - 2.5) * d * d + 1.0
+        if d < 2.0:
+            return ((-0.5 * d + 2.5) * d - 4.0) * d + 2.0
+        return 0.0
+    if d < 1e-9:
+        return 1.0
+    if d >= 3.0:
+        return 0.0
+    pd = np.pi * d
+    return 3.0 * np.sin(pd) * np.sin(pd / 3.0) / (pd * pd)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _lanczos3_row(u, wts):
+    """The six lanczos3 weights of taps at distances u + 2, u + 1, u, u - 1, u - 2, u - 3
+    (u in [0, 1)) from two sines: sin(pi (u - k)) = (-1)^k sin(pi u), and sin(pi (u - k) / 3)
+    repeats with period 3 up to sign. Returns their sum."""
+    if u < 1e-9:
+        for i in range(6):
+            wts[i] = 0.0
+        wts[2] = 1.0
+        return 1.0
+    s1 = np.sin(np.pi * u)
+    total = 0.0
+    for i in range(6):
+        d = u + 2.0 - i  # distance of tap i
+        sign = 1.0 if (i % 2) == 0 else -1.0  # sin(pi d) = sin(pi u + pi (2 - i))
+        wt = 3.0 * sign * s1 * np.sin(np.pi * d / 3.0) / (np.pi * np.pi * d * d)
+        wts[i] = wt
+        total += wt
+    return total
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _lookup(texture, px, py, kind, radius, wrap_s, wrap_t, acc, wx, wy):
+    """Add the filtered value at continuous pixel (px, py) into ``acc`` (ch,): separable
+    kernel weights, normalised so a constant texture stays constant; 'black' taps read 0."""
+    th, tw, ch = texture.shape
+    if kind == 0:
+        ix = _wrap(int(np.floor(px + 0.5)), tw, wrap_s)
+        iy = _wrap(int(np.floor(py + 0.5)), th, wrap_t)
+        if ix >= 0 and iy >= 0:
+            for c in range(ch):
+                acc[c] += texture[iy, ix, c]
+        return
+    fx = np.floor(px)
+    fy = np.floor(py)
+    x0 = int(fx) - radius + 1
+    y0 = int(fy) - radius + 1
+    n = 2 * radius
+    if kind == 1:
+        wx[0] = 1.0 - (px - fx)
+        wx[1] = px - fx
+        wy[0] = 1.0 - (py - fy)
+        wy[1] = py - fy
+        norm = 1.0
+    elif kind == 3:
+        norm = 1.0 / (_lanczos3_row(px - fx, wx) * _lanczos3_row(py - fy, wy))
+    else:
+        sx = 0.0
+        sy = 0.0
+        for i in range(n):
+            wx[i] = _weight(kind, px - (x0 + i))
+            sx += wx[i]
+            wy[i] = _weight(kind, py - (y0 + i))
+            sy += wy[i]
+        norm = 1.0 / (sx * sy)
+    if x0 >= 0 and y0 >= 0 and x0 + n <= tw and y0 + n <= th:  # all taps inside: no wrapping
+        for j in range(n):
+            for i in range(n):
+                wgt = wx[i] * wy[j] * norm
+                for c in range(ch):
+                    acc[c] += wgt * texture[y0 + j, x0 + i, c]
+        return
+    for j in range(n):
+        iy = _wrap(y0 + j, th, wrap_t)
+        if iy < 0:
+            continue
+        for i in range(n):
+            ix = _wrap(x0 + i, tw, wrap_s)
+            if ix < 0:
+                continue
+            wgt = wx[i] * wy[j] * norm
+            for c in range(ch):
+                acc[c] += wgt * texture[iy, ix, c]
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _sample(tri_id, bary, src_tri_st, texture, wrap_s, wrap_t, nearest_filter, out):
+def _sample(tri_id, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, radius, out):
+    """Per output texel: the same barycentric point of the input triangle (thesis eq. 3.11),
+    looked up with the filter; where the shared map shrinks the texture, the ``subs[k]`` x
+    ``subs[k]`` sub-samples of triangle k, spread over the texel's footprint through its
+    Jacobian ``jac`` (t, 2, 2) (input texels per output texel), are averaged."""
     h, w = tri_id.shape
     th, tw, ch = texture.shape
     for y in numba.prange(h):
+        acc = np.zeros(ch)
+        wx = np.zeros(8)
+        wy = np.zeros(8)
         for x in range(w):
             k = tri_id[y, x]
             if k < 0:
                 continue
-            # the same barycentric point of the input triangle (eq. 3.11)
             s = bary[y, x, 0] * src_tri_st[k, 0, 0] + bary[y, x, 1] * src_tri_st[k, 1, 0] + bary[y, x, 2] * src_tri_st[k, 2, 0]
             t = bary[y, x, 0] * src_tri_st[k, 0, 1] + bary[y, x, 1] * src_tri_st[k, 1, 1] + bary[y, x, 2] * src_tri_st[k, 2, 1]
             px = s * tw - 0.5
             py = (1.0 - t) * th - 0.5
-            if nearest_filter:
-                ix = _wrap(int(np.floor(px + 0.5)), tw, wrap_s)
-                iy = _wrap(int(np.floor(py + 0.5)), th, wrap_t)
-                for c in range(ch):
-                    out[y, x, c] = texture[iy, ix, c] if (ix >= 0 and iy >= 0) else 0.0
+            for cc in range(ch):
+                acc[cc] = 0.0
+            n = subs[k]
+            if n <= 1:
+                _lookup(texture, px, py, kind, radius, wrap_s, wrap_t, acc, wx, wy)
+                for cc in range(ch):
+                    out[y, x, cc] = acc[cc]
                 continue
-            fx = np.floor(px)
-            fy = np.floor(py)
-            ax = px - fx
-            ay = py - fy
-            x0 = _wrap(int(fx), tw, wrap_s)
-            x1 = _wrap(int(fx) + 1, tw, wrap_s)
-            y0 = _wrap(int(fy), th, wrap_t)
-            y1 = _wrap(int(fy) + 1, th, wrap_t)
-            for c in range(ch):
-                v00 = texture[y0, x0, c] if (x0 >= 0 and y0 >= 0) else 0.0
-                v10 = texture[y0, x1, c] if (x1 >= 0 and y0 >= 0) else 0.0
-                v01 = texture[y1, x0, c] if (x0 >= 0 and y1 >= 0) else 0.0
-                v11 = texture[y1, x1, c] if (x1 >= 0 and y1 >= 0) else 0.0
-                top = v00 + (v10 - v00) * ax
-                bot = v01 + (v11 - v01) * ax
-                out[y, x, c] = top + (bot - top) * ay
+            a, b, c2, d = jac[k, 0, 0], jac[k, 0, 1], jac[k, 1, 0], jac[k, 1, 1]
+            for j in range(n):
+                oy = (j + 0.5) / n - 0.5
+                for i in range(n):
+                    ox = (i + 0.5) / n - 0.5
+                    _lookup(texture, px + a * ox + b * oy, py + c2 * ox + d * oy, kind, radius, wrap_s, wrap_t, acc, wx, wy)
+            inv = 1.0 / (n * n)
+            for cc in range(ch):
+                out[y, x, cc] = acc[cc] * inv
+
+
+def supersamples(jac: np.ndarray, limit: int = MAX_SUPERSAMPLES) -> np.ndarray:
+    """(t,) int32 sub-samples per axis: the Jacobian's larger singular value (input texels one
+    output texel spans) rounded up (after ``SUPERSAMPLE_SLACK``), 1 where it does not shrink,
+    at most ``limit``."""
+    a, b, c, d = jac[:, 0, 0], jac[:, 0, 1], jac[:, 1, 0], jac[:, 1, 1]
+    e = 0.5 * (a * a + b * b + c * c + d * d)  # the larger singular value, in closed form
+    sv = np.sqrt(e + np.sqrt(np.maximum(e * e - (a * d - b * c) ** 2, 0.0)))
+    # a stretch within a quarter texel of a whole number needs no more sub-samples than it: a map
+    # at equal resolution rounds to 1.0001, and 2 x 2 sub-samples there would only blur
+    return np.clip(np.ceil(sv - SUPERSAMPLE_SLACK), 1, limit).astype(np.int32)
+
+
+def pixel_jacobians(shared_tri_st: np.ndarray, input_tri_st: np.ndarray, out_size: tuple[int, int],
+                    in_size: tuple[int, int]) -> np.ndarray:
+    """(t, 2, 2) per triangle: input-texture pixels per output pixel (d in_px / d out_px);
+    zero for triangles of no area in the shared map."""
+    from .raster import uv_to_pixel
+
+    a = uv_to_pixel(shared_tri_st.reshape(-1, 2), *out_size).reshape(-1, 3, 2)
+    b = uv_to_pixel(input_tri_st.reshape(-1, 2), *in_size).reshape(-1, 3, 2)
+    da = np.stack([a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]], axis=2)  # columns: edges
+    db = np.stack([b[:, 1] - b[:, 0], b[:, 2] - b[:, 0]], axis=2)
+    det = da[:, 0, 0] * da[:, 1, 1] - da[:, 0, 1] * da[:, 1, 0]
+    ok = np.abs(det) > 1e-12
+    inv = np.zeros_like(da)
+    safe = np.where(ok, det, 1.0)
+    inv[:, 0, 0] = da[:, 1, 1] / safe
+    inv[:, 0, 1] = -da[:, 0, 1] / safe
+    inv[:, 1, 0] = -da[:, 1, 0] / safe
+    inv[:, 1, 1] = da[:, 0, 0] / safe
+    jac = np.einsum("tij,tjk->tik", db, inv)
+    jac[~ok] = 0.0
+    return np.ascontiguousarray(jac)
 
 
 def warp_texture(
@@ -124,29 +259,104 @@ def warp_texture(
     input_tri_st: np.ndarray,
     wrap: tuple[str, str] = ("repeat", "repeat"),
     filter: str = "bilinear",
+    supersample: bool = True,
 ) -> np.ndarray:
     """Re-sample ``texture`` from its own UV map into the shared map.
 
     texture : (th, tw, ch) float32 scene-linear, rows from the top.
     input_tri_st : (t, 3, 2) float64, the triangles in the texture's own map, in the same
     order as the shared-map triangles ``coverage`` was computed from.
+    ``filter``: lanczos3, bicubic (Catmull-Rom), bilinear or nearest reconstruction; where the
+    shared map shrinks the texture, each texel averages n x n filtered sub-samples spread over
+    its footprint (``supersample``; n follows the triangle's Jacobian, at most 8).
     Returns (h, w, ch) float32 with every texel defined (gutter filled).
     """
     if filter not in FILTERS:
         raise ValueError(f"unknown filter {filter!r}; choose from {', '.join(FILTERS)}")
     h, w = coverage.shape
     tex = np.ascontiguousarray(texture, dtype=np.float32)
+    src = np.ascontiguousarray(input_tri_st, dtype=np.float64)
+    supersample = supersample and filter != "nearest"  # the thesis's copy stays a plain copy
+    if coverage.tri_st is not None and supersample:
+        jac = pixel_jacobians(coverage.tri_st, src, (w, h), (tex.shape[1], tex.shape[0]))
+        subs = supersamples(jac)
+    else:
+        jac = np.zeros((len(src), 2, 2))
+        subs = np.ones(len(src), dtype=np.int32)
+    kind, radius = _KERNEL[filter]
     out = np.zeros((h, w, tex.shape[2]), dtype=np.float32)
-    _sample(
-        coverage.tri_id,
-        coverage.bary,
-        np.ascontiguousarray(input_tri_st, dtype=np.float64),
-        tex,
-        _WRAP_CODE[wrap[0]],
-        _WRAP_CODE[wrap[1]],
-        filter == "nearest",
-        out,
-    )
-    if coverage.nearest is not None:
-        out = out[coverage.nearest[0], coverage.nearest[1]]
+    _sample(coverage.tri_id, coverage.bary, src, jac, subs, tex, _WRAP_CODE[wrap[0]], _WRAP_CODE[wrap[1]],
+            kind, radius, out)
+    if filter in ("bicubic", "lanczos3"):
+        np.maximum(out, 0.0, out=out)  # negative lobes must not make negative light
+    hit = coverage.tri_id >= 0
+    if not hit.all() and hit.any():
+        fill_gutter(out, hit)
     return out
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _push(colour, weight):
+    """Sum 2x2 blocks (the last row and column stand alone when the size is odd)."""
+    h, w, ch = colour.shape
+    h2, w2 = (h + 1) // 2, (w + 1) // 2
+    c2 = np.zeros((h2, w2, ch), dtype=np.float32)
+    w2a = np.zeros((h2, w2), dtype=np.float32)
+    for y in numba.prange(h2):
+        for x in range(w2):
+            for dy in range(2):
+                yy = 2 * y + dy
+                if yy >= h:
+                    continue
+                for dx in range(2):
+                    xx = 2 * x + dx
+                    if xx >= w:
+                        continue
+                    wt = weight[yy, xx]
+                    if wt > 0:
+                        w2a[y, x] += wt
+                        for c in range(ch):
+                            c2[y, x, c] += colour[yy, xx, c]
+    return c2, w2a
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _pull(colour, weight, coarse, out):
+    """Each texel: its own average where it has weight, else the coarser level's value."""
+    h, w, ch = colour.shape
+    for y in numba.prange(h):
+        for x in range(w):
+            wt = weight[y, x]
+            for c in range(ch):
+                out[y, x, c] = colour[y, x, c] / wt if wt > 0 else coarse[y // 2, x // 2, c]
+
+
+def fill_gutter(img: np.ndarray, known: np.ndarray) -> None:
+    """Fill the texels of ``img`` (h, w, ch) where ``known`` (h, w) is False, in place, by
+    push-pull: average the known texels into a pyramid of 2x2 blocks, then fill every unknown
+    texel from the first coarser level that has a value there. Gutters take the colours of the
+    islands around them, so a renderer's mip levels do not darken island borders."""
+    levels = []
+    colour, weight = img, known.astype(np.float32)  # level 0: unknown texels have no weight
+    while True:
+        levels.append((colour, weight))
+        if weight.shape == (1, 1):
+            break
+        colour, weight = _push(colour, weight)
+    colour, weight = levels[-1]
+    value = (colour / np.maximum(weight, 1e-30)[..., None]).astype(np.float32)
+    for colour, weight in reversed(levels[1:-1]):
+        finer = np.empty_like(colour)
+        _pull(colour, weight, value, finer)
+        value = finer
+    _fill(img, levels[0][1], value)
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _fill(img, weight, coarse):
+    h, w, ch = img.shape
+    for y in numba.prange(h):
+        for x in range(w):
+            if weight[y, x] == 0:
+                for c in range(ch):
+                    img[y, x, c] = coarse[y // 2, x // 2, c]
