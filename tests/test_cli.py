@@ -195,6 +195,7 @@ def test_the_cli_offers_exactly_what_the_library_does():
     assert set(actions["filter"].choices) == set(FILTERS)
     assert set(actions["uv_method"].choices) == set(UV_METHODS)
     assert set(actions["compression"].choices) == set(image_io.EXR_COMPRESSIONS)
+    assert set(actions["working_space"].choices) == set(image_io.WORKING_SPACES)
 
 
 def test_tiled_mipmapped_exrs_with_another_compression(tmp_path, samples, capsys):
@@ -205,7 +206,7 @@ def test_tiled_mipmapped_exrs_with_another_compression(tmp_path, samples, capsys
     code, _o, err = run([*_box(samples), "-o", out, "--tiled", "--compression", "zstd", "--report", report], capsys)
     assert code == 0, err
     data = json.loads(report.read_text())
-    assert data["exr"] == {"half": True, "compression": "zstd", "tiled_mipmapped": True}
+    assert data["exr"] == {"half": True, "compression": "zstd", "tiled_mipmapped": True, "color_space": "lin_rec709"}
     for path in data["textures"]:
         inp = oiio.ImageInput.open(path)
         spec = inp.spec()

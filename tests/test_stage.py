@@ -244,3 +244,31 @@ def test_the_whole_contract_in_one_check(morphed):
         t = np.stack([t[:, 0], t[:, 2], -t[:, 1]], axis=1) * 0.01
     assert morph_stage_errors(stage, s, t, 1, 48) == []
     assert morph_stage_errors(stage, s, s, 1, 48) == ["points at END are not the target's", "points halfway are not the blend"]
+
+
+def test_a_working_space_converts_the_light_and_is_recorded(tmp_path):
+    """--working-space acescg: the warped EXRs hold the same light in ACEScg (the AP1 matrix of
+    the ACES specification applied to the Rec.709 result), the MaterialX file inputs say
+    acescg, and the material carries ColorSpaceAPI lin_ap1_scene."""
+    from conftest import ROOT
+
+    box = [os.path.join(ROOT, "sample_stages", "box_to_sphere", n) for n in ("box.usda", "sphere.usda")]
+    rec = usdmorph.morph(*box, str(tmp_path / "rec.usdc"), frames=(1, 10))
+    aces = usdmorph.morph(*box, str(tmp_path / "aces.usdc"), frames=(1, 10), working_space="acescg")
+    rec709_to_ap1 = np.array([[0.61309732, 0.33952285, 0.04737928],
+                              [0.07019422, 0.91635557, 0.01345259],
+                              [0.02061560, 0.10956983, 0.86981512]])  # Bradford D65 -> D60 included
+    a = image_io.read_texture(rec.textures[0]).pixels.astype(np.float64)
+    b = image_io.read_texture(aces.textures[0]).pixels.astype(np.float64)
+    # where neither result was clamped at 0 (bicubic ringing at hard edges is clamped in the
+    # space the filtering ran in, so there the two differ by design)
+    unclamped = (a.min(axis=-1) > 1e-3) & (b.min(axis=-1) > 1e-3)
+    assert unclamped.mean() > 0.9
+    assert np.abs(a @ rec709_to_ap1.T - b)[unclamped].max() < 2e-3  # half-float EXRs
+    stage = Usd.Stage.Open(aces.output)
+    material = next(p for p in stage.Traverse() if p.IsA(UsdShade.Material))
+    assert Usd.ColorSpaceAPI(material).GetColorSpaceNameAttr().Get() == "lin_ap1_scene"
+    files = [p.GetAttribute("inputs:file") for p in stage.Traverse() if p.GetAttribute("info:id").Get() == "ND_image_color3"]
+    assert files and all(f.GetColorSpace() == "acescg" for f in files)
+    assert aces.report["exr"]["color_space"] == "acescg"
+    assert validation_errors(stage) == [] and materialx_errors(stage) == []

@@ -51,6 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--float", dest="half", action="store_false", help="write 32-bit float EXRs instead of half")
     g.add_argument("--compression", default="zip", choices=["zip", "zips", "piz", "dwaa", "dwab", "zstd", "rle", "none"],
                    help="EXR compression (default: zip, lossless; dwaa/dwab are lossy)")
+    g.add_argument("--working-space", default="lin_rec709", choices=["lin_rec709", "acescg", "lin_displayp3"],
+                   help="colour space of the warped EXRs, recorded in the stage (default: lin_rec709)")
     g.add_argument("--tiled", action="store_true",
                    help="write tiled (64x64), MIP-mapped EXRs, what farm renderers read fastest")
     g = p.add_argument_group("animation and shading")
@@ -108,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
             uv_method=args.uv_method, uv_blend=args.uv_blend, texture_size=args.texture_size,
             frames=args.frames, fps=args.fps, fallback_keys=args.fallback_keys,
             material_interface=args.material_interface, filter=args.filter, half=args.half,
-            compression=args.compression, tiled=args.tiled,
+            compression=args.compression, tiled=args.tiled, working_space=args.working_space,
             force=args.force, debug_images=args.debug_images, report=args.report, threads=args.threads,
             read_timeout=args.read_timeout, read_memory_mb=args.read_memory_mb, wait_lock=args.wait_lock,
         )

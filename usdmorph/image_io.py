@@ -168,6 +168,27 @@ def _read_texture(path: str, origin: str = "", color_space: str = "auto") -> Ima
     return Image(path=path, pixels=rgb, source_format=f"{fmt} {spec.format}", source_color_space=decoded_as)
 
 
+#: working spaces the warped EXRs can be written in: name -> (OpenImageIO / OCIO name,
+#: MaterialX colorspace, USD ColorSpaceAPI name). Input textures decode to lin_rec709 first.
+WORKING_SPACES = {
+    "lin_rec709": ("lin_rec709", "lin_rec709", "lin_rec709_scene"),
+    "acescg": ("acescg", "acescg", "lin_ap1_scene"),
+    "lin_displayp3": ("lin_displayp3", "lin_displayp3", "lin_p3d65_scene"),
+}
+
+
+def to_working_space(pixels: np.ndarray, space: str) -> np.ndarray:
+    """(h, w, 3) scene-linear Rec.709 -> the same light in ``space`` (OpenImageIO's built-in
+    OCIO configuration; a 3x3 matrix between linear spaces)."""
+    if space == "lin_rec709":
+        return pixels
+    buf = oiio.ImageBufAlgo.colorconvert(oiio.ImageBuf(np.ascontiguousarray(pixels, dtype=np.float32)),
+                                         "lin_rec709", WORKING_SPACES[space][0])
+    if buf.has_error:
+        raise InputError(f"cannot convert the textures to {space}: {safe_text(buf.geterror())}")
+    return np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(pixels.shape)
+
+
 #: EXR compressions offered (``--compression``); zip is lossless and what most pipelines expect
 EXR_COMPRESSIONS = ("zip", "zips", "piz", "dwaa", "dwab", "zstd", "rle", "none")
 TILE = 64

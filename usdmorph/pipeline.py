@@ -10,7 +10,7 @@ import logging
 import os
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -156,6 +156,7 @@ def morph(
     half: bool = True,
     compression: str = "zip",
     tiled: bool = False,
+    working_space: str = "lin_rec709",
     force: bool = False,
     debug_images: str | None = None,
     report: str | None = None,
@@ -180,6 +181,8 @@ def morph(
         raise UsageError(f"--uv-method {uv_method!r} is unknown; choose from {', '.join(UV_METHODS)}.")
     if filter not in FILTERS:
         raise UsageError(f"--filter {filter!r} is unknown; choose from {', '.join(FILTERS)}.")
+    if working_space not in image_io.WORKING_SPACES:
+        raise UsageError(f"--working-space {working_space!r} is unknown; choose from {', '.join(image_io.WORKING_SPACES)}.")
     if compression not in image_io.EXR_COMPRESSIONS:
         raise UsageError(f"--compression {compression!r} is unknown; choose from {', '.join(image_io.EXR_COMPRESSIONS)}.")
     if not (fps > 0 and np.isfinite(fps)):
@@ -217,7 +220,7 @@ def morph(
 
 def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar, source_texture, target_texture,
            source_colorspace, target_colorspace, uv_method, uv_blend, texture_size, frames, fps, fallback_keys,
-           material_interface, filter, half, compression, tiled, force, debug_images, report, threads, read_timeout, read_memory_mb,
+           material_interface, filter, half, compression, tiled, working_space, force, debug_images, report, threads, read_timeout, read_memory_mb,
            wait_lock, isolate, start, end, scratch) -> MorphResult:
     timer = _Timer()
     with timer.step("read_meshes", f"reading {source} and {target}"):
@@ -235,6 +238,9 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     with timer.step("read_textures", "decoding textures"):
         src_img = image_io.read_texture(src.texture.resolved, src.texture.origin, src.texture.color_space)
         tgt_img = image_io.read_texture(tgt.texture.resolved, tgt.texture.origin, tgt.texture.color_space)
+        if working_space != "lin_rec709":  # all filtering happens in the working space
+            src_img = replace(src_img, pixels=image_io.to_working_space(src_img.pixels, working_space))
+            tgt_img = replace(tgt_img, pixels=image_io.to_working_space(tgt_img.pixels, working_space))
 
     size = texture_size or max(src_img.width, src_img.height, tgt_img.width, tgt_img.height)
     with timer.step("shared_uv", f"building the shared UV map ({uv_method}, blend {uv_blend:g})"):
@@ -278,14 +284,16 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
             tool = f"usdmorph {__version__}"
             for role, img in (("source", src_img), ("target", tgt_img)):
                 image_io.write_exr(staging.texture_path(names[role]), warped[role], half=half, compression=compression, tiled=tiled,
-                                   metadata={"software": tool, "usdmorph:inputTexture": os.path.basename(img.path)})
+                                   metadata={"software": tool, "usdmorph:inputTexture": os.path.basename(img.path),
+                                             "oiio:ColorSpace": working_space})
             for (_t, w), name in list(zip(keys, key_names))[1:-1]:
                 blend = (1.0 - w) * warped["source"] + w * warped["target"]  # thesis eq. 3.13
                 image_io.write_exr(staging.texture_path(name), blend, half=half, compression=compression, tiled=tiled,
-                                   metadata={"software": tool, "usdmorph:blendWeight": f"{w:.6g}"})
+                                   metadata={"software": tool, "usdmorph:blendWeight": f"{w:.6g}",
+                                             "oiio:ColorSpace": working_space})
             folder = staging.seal_textures()
             plan = _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
-                               uv_method, uv_blend, uv_primvar, material_interface)
+                               uv_method, uv_blend, uv_primvar, material_interface, working_space)
             write_stage(staging.stage_path, plan)
         with timer.step("verify", "verifying the written files in a fresh process"):
             staged = [os.path.join(staging.texture_dir, n) for n in texture_files]
@@ -325,7 +333,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
         "texture_size": [size, size],
         "texel_coverage": round(coverage.covered_fraction, 6),
         "filter": filter,
-        "exr": {"half": half, "compression": compression, "tiled_mipmapped": tiled},
+        "exr": {"half": half, "compression": compression, "tiled_mipmapped": tiled, "color_space": working_space},
         "frames": [start, end],
         "fps": fps,
         "triangles": int(len(tris.corners)),
@@ -337,7 +345,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
 
 
 def _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
-                uv_method, uv_blend, uv_primvar, material_interface) -> StagePlan:
+                uv_method, uv_blend, uv_primvar, material_interface, working_space="lin_rec709") -> StagePlan:
     """Everything the output stage holds; texture paths are relative to the output layer."""
     out_dir = os.path.dirname(os.path.abspath(output))
 
@@ -365,6 +373,7 @@ def _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start,
         target_texture=asset(names["target"]),
         fallback_keys=tuple((t, w, asset(n)) for (t, w), n in zip(keys, key_names)),
         start=start, end=end, material_interface=material_interface, uv_primvar=uv_primvar,
+        color_space=image_io.WORKING_SPACES[working_space][1], usd_color_space=image_io.WORKING_SPACES[working_space][2],
     )
     indexed = shared.interpolation == "faceVarying"
     return StagePlan(

@@ -35,6 +35,8 @@ class ShadingPlan:
     end: float
     material_interface: bool = False
     uv_primvar: str = "st"
+    color_space: str = WORKING_SPACE  # MaterialX colorspace of the warped EXRs
+    usd_color_space: str = "lin_rec709_scene"  # the same, as a USD ColorSpaceAPI name
 
 
 def fallback_key_times(start: float, end: float, count: int) -> list[tuple[float, float]]:
@@ -62,6 +64,8 @@ def _shader(stage: Usd.Stage, path: Sdf.Path, shader_id: str) -> UsdShade.Shader
 def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan) -> UsdShade.Material:
     """Author the morph material at ``material_path`` and return it."""
     material = UsdShade.Material.Define(stage, material_path)
+    # the colour space the warped textures are in, for everything under the material
+    Usd.ColorSpaceAPI.Apply(material.GetPrim()).CreateColorSpaceNameAttr(plan.usd_color_space)
 
     # --- MaterialX network --------------------------------------------------------------
     st = _shader(stage, material_path.AppendChild("mtlx_st"), "ND_geompropvalue_vector2")
@@ -73,7 +77,7 @@ def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan)
         image = _shader(stage, material_path.AppendChild(f"mtlx_{role}_image"), "ND_image_color3")
         file_input = image.CreateInput("file", Sdf.ValueTypeNames.Asset)
         file_input.Set(Sdf.AssetPath(asset))
-        file_input.GetAttr().SetColorSpace(WORKING_SPACE)
+        file_input.GetAttr().SetColorSpace(plan.color_space)
         image.CreateInput("texcoord", Sdf.ValueTypeNames.Float2).ConnectToSource(st_out)
         images[role] = image.CreateOutput("out", Sdf.ValueTypeNames.Color3f)
 
