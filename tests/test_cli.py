@@ -217,3 +217,31 @@ def test_tiled_mipmapped_exrs_with_another_compression(tmp_path, samples, capsys
         inp.close()
         assert levels == 9  # 256 down to 1
         assert spec.get_string_attribute("software").startswith("usdmorph")
+
+
+def test_sixteen_bit_inputs_keep_their_precision_in_float_exrs(tmp_path, capsys):
+    """Half floats hold 11 bits: a 16-bit PNG input makes the EXRs 32-bit float unless
+    --half is asked for; 8-bit inputs stay half."""
+    import numpy as np
+    import OpenImageIO as oiio
+
+    points, counts, indices, base = grid_mesh(4, 4)
+    folder = tmp_path / "in"
+    folder.mkdir()
+    ramp = (np.linspace(0, 65535, 64 * 64).reshape(64, 64, 1).repeat(3, axis=2)).astype(np.uint16)
+    png16 = str(folder / "ramp16.png")
+    out = oiio.ImageOutput.create(png16)
+    out.open(png16, oiio.ImageSpec(64, 64, 3, "uint16"))
+    out.write_image(ramp)
+    out.close()
+    tex8 = write_texture(str(folder / "t8.png"), analytic_image(64))
+    s = write_mesh_layer(str(folder / "s.usda"), points, counts, indices, base, None, "vertex", png16, root="S")
+    t = write_mesh_layer(str(folder / "t.usda"), points, counts, indices, base * 0.8 + 0.1, None, "vertex", tex8, root="T")
+    for extra, fmt in (([], "float"), (["--half"], "half")):
+        report = tmp_path / f"r{len(extra)}.json"
+        code, _o, err = run([s, t, "-o", tmp_path / f"m{len(extra)}.usdc", "--report", report, *extra], capsys)
+        assert code == 0, err
+        data = json.loads(report.read_text())
+        inp = oiio.ImageInput.open(data["textures"][0])
+        assert str(inp.spec().format) == fmt and data["exr"]["half"] == (fmt == "half")
+        inp.close()

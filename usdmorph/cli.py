@@ -48,7 +48,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--filter", default="bicubic", choices=["bicubic", "lanczos3", "bilinear", "nearest"],
                    help="texture lookup: bicubic (Catmull-Rom, default), lanczos3, bilinear, or nearest (the thesis's copy); "
                    "all but nearest are supersampled where the shared map shrinks the texture")
-    g.add_argument("--float", dest="half", action="store_false", help="write 32-bit float EXRs instead of half")
+    g.add_argument("--float", dest="half", action="store_const", const=False, default=None,
+                   help="write 32-bit float EXRs (default: half, or float when an input is 16-bit or 32-bit float)")
+    g.add_argument("--half", dest="half", action="store_const", const=True, help="write half-float EXRs whatever the inputs")
     g.add_argument("--compression", default="zip", choices=["zip", "zips", "piz", "dwaa", "dwab", "zstd", "rle", "none"],
                    help="EXR compression (default: zip, lossless; dwaa/dwab are lossy)")
     g.add_argument("--working-space", default="lin_rec709", choices=["lin_rec709", "acescg", "lin_displayp3"],

@@ -165,7 +165,14 @@ def _read_texture(path: str, origin: str = "", color_space: str = "auto") -> Ima
         decoded_as = "linear"
     else:
         raise InputError(f"texture {where} has colour space {color_space!r}; usdmorph reads 'auto', 'sRGB' or 'raw'.")
-    return Image(path=path, pixels=rgb, source_format=f"{fmt} {spec.format}", source_color_space=decoded_as)
+    return Image(path=path, pixels=rgb, source_format=f"{fmt} {spec.format}", source_color_space=decoded_as,
+                 metadata={"bits": int(spec.format.size()) * 8})
+
+
+def fits_half(image: Image) -> bool:
+    """Whether half floats keep what the file holds: 8-bit images and half EXRs do; 16-bit
+    integers and 32-bit floats carry more precision than half's 11 bits."""
+    return int(image.metadata.get("bits", 32)) <= 8 or image.source_format.endswith(" half")
 
 
 #: working spaces the warped EXRs can be written in: name -> (OpenImageIO / OCIO name,

@@ -153,7 +153,7 @@ def morph(
     fallback_keys: int = 5,
     material_interface: bool = False,
     filter: str = "bicubic",
-    half: bool = True,
+    half: bool | None = None,
     compression: str = "zip",
     tiled: bool = False,
     working_space: str = "lin_rec709",
@@ -238,6 +238,8 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     with timer.step("read_textures", "decoding textures"):
         src_img = image_io.read_texture(src.texture.resolved, src.texture.origin, src.texture.color_space)
         tgt_img = image_io.read_texture(tgt.texture.resolved, tgt.texture.origin, tgt.texture.color_space)
+        if half is None:  # half floats unless an input holds more precision than they keep
+            half = image_io.fits_half(src_img) and image_io.fits_half(tgt_img)
         if working_space != "lin_rec709":  # all filtering happens in the working space
             src_img = replace(src_img, pixels=image_io.to_working_space(src_img.pixels, working_space))
             tgt_img = replace(tgt_img, pixels=image_io.to_working_space(tgt_img.pixels, working_space))
