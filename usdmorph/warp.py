@@ -284,13 +284,15 @@ def warp_texture(
         jac = np.zeros((len(src), 2, 2))
         subs = np.ones(len(src), dtype=np.int32)
     kind, radius = _KERNEL[filter]
-    out = np.zeros((h, w, tex.shape[2]), dtype=np.float32)
+    hit = coverage.tri_id >= 0
+    if not hit.any():  # no triangle covers a texel: nothing to sample or fill from
+        return np.zeros((h, w, tex.shape[2]), dtype=np.float32)
+    out = np.empty((h, w, tex.shape[2]), dtype=np.float32)  # every texel is sampled or filled
     _sample(coverage.tri_id, coverage.bary, src, jac, subs, tex, _WRAP_CODE[wrap[0]], _WRAP_CODE[wrap[1]],
             kind, radius, out)
     if filter in ("bicubic", "lanczos3"):
         np.maximum(out, 0.0, out=out)  # negative lobes must not make negative light
-    hit = coverage.tri_id >= 0
-    if not hit.all() and hit.any():
+    if not hit.all():
         fill_gutter(out, hit)
     return out
 
