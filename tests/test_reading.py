@@ -193,4 +193,4 @@ def test_end_to_end_fidelity_through_the_written_exrs(tmp_path):
         at_shared, at_input = interior_points(u_tri, uv[indices][tri.corners], 20000, seed=3)
         db = psnr(bilinear(warped, at_shared), analytic(at_input, phase))
         print(f"end-to-end PSNR (phase {phase}): {db:.1f} dB")
-        assert db > 55.0, db
+        assert db > 80.0, db  # the default bicubic filter (bilinear: 76-78 dB)

@@ -314,7 +314,7 @@ def test_end_to_end_fidelity_on_multi_island_and_differently_cut_inputs(name, tm
         at_shared, at_input = interior_points(u_tri, uv.corners()[case.tris.corners], 20000, seed=5)
         db = psnr(bilinear(warped, at_shared), analytic(at_input, phase))
         print(f"{name} end-to-end PSNR (phase {phase}): {db:.1f} dB")
-        assert db > 70.0, db
+        assert db > 80.0, db  # the default bicubic filter
 
 
 def test_overlap_counts_texels_covered_twice_and_not_shared_edges():
