@@ -81,8 +81,9 @@ def _arap_layout(s_vals, t_vals, tri_values, labels, count, k, rest, area3d, ble
 
 
 def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np.ndarray, points_tgt: np.ndarray,
-               face_indices: np.ndarray, blend: float, size: int) -> tuple[SharedUV, dict]:
-    """The ``arap`` shared map (module docstring); returns it and the per-step facts."""
+               face_indices: np.ndarray, blend: float, size: int, padding: int | None = None) -> tuple[SharedUV, dict]:
+    """The ``arap`` shared map (module docstring); returns it and the per-step facts.
+    ``padding``: texels between charts (default ``packing.default_padding(size)``)."""
     pairs, corner_index, interpolation = shared_corner_index(source, target)
     tri_values = corner_index[tris.corners]
     k = len(pairs)
@@ -130,7 +131,7 @@ def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np
 
     src_area = np.bincount(labels, weights=np.abs(signed_areas(source.values[pairs[:, 0]][tri_values])), minlength=count)
     tgt_area = np.bincount(labels, weights=np.abs(signed_areas(t_vals[tri_values])), minlength=count)
-    packed = pack(values, corner_index, tris, labels, count, chart_shares(src_area, tgt_area, blend), size)
+    packed = pack(values, corner_index, tris, labels, count, chart_shares(src_area, tgt_area, blend), size, padding)
     out_values, out_index = packed.values, packed.corner_index
     if interpolation == "vertex" and packed.split_values == 0:
         # one value per point still: keep a vertex primvar, in point order
@@ -172,7 +173,8 @@ def faults_of(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation,
 
 def build_shared_map(source: UVSet, target: UVSet, tris: Triangulation, points_src: np.ndarray,
                      points_tgt: np.ndarray, face_indices: np.ndarray, *, method: str = DEFAULT_UV_METHOD,
-                     blend: float = 0.5, size: int = 1024, input_sizes=((1024, 1024), (1024, 1024))) -> SharedUV:
+                     blend: float = 0.5, size: int = 1024, input_sizes=((1024, 1024), (1024, 1024)),
+                     padding: int | None = None) -> SharedUV:
     """Build the shared map by ``method`` and attach its quality report (``SharedUV.quality``)."""
     if method not in UV_METHODS:
         raise ValueError(f"unknown uv method {method!r}; choose from {', '.join(UV_METHODS)}")
@@ -180,7 +182,7 @@ def build_shared_map(source: UVSet, target: UVSet, tris: Triangulation, points_s
     if method == "rotate":
         shared, facts = build_shared_uv(source, target, tris, blend=blend), {}
     else:
-        shared, facts = build_arap(source, target, tris, points_src, points_tgt, face_indices, blend, size)
+        shared, facts = build_arap(source, target, tris, points_src, points_tgt, face_indices, blend, size, padding)
     return replace(shared, quality=assess(shared, source, target, tris, points_src, face_indices, size, input_sizes, facts))
 
 
