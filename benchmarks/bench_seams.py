@@ -27,7 +27,7 @@ import uv_cases  # noqa: E402
 from fidelity import bilinear  # noqa: E402
 
 from usdmorph.shared_map import build_shared_map  # noqa: E402
-from usdmorph.warp import compute_coverage, fill_gutter, warp_texture  # noqa: E402
+from usdmorph.warp import compute_coverage, dilate_gutter, warp_texture  # noqa: E402
 
 
 def mip_box(img: np.ndarray) -> np.ndarray:
@@ -44,7 +44,7 @@ def surface_colour(p: np.ndarray) -> np.ndarray:
 def paint(uv, tris, points, indices, size: int) -> np.ndarray:
     """The texture of a UV map showing ``surface_colour``: islands painted, and 4 texels around
     them with the colour of their nearest border point (as painters bleed past the seams), the
-    rest of the gutter pushed-pulled."""
+    rest of the gutter dilated."""
     tri_st = uv.corners()[tris.corners]
     cov = compute_coverage(tri_st, (size, size), ring=4)
     img = np.zeros((size, size, 3), np.float32)
@@ -52,7 +52,7 @@ def paint(uv, tris, points, indices, size: int) -> np.ndarray:
     k = cov.tri_id[hit]
     p = np.einsum("nj,njc->nc", cov.bary[hit].astype(np.float64), points[indices[tris.corners]][k])
     img[hit] = surface_colour(p / np.linalg.norm(p, axis=1, keepdims=True))
-    fill_gutter(img, hit)
+    dilate_gutter(img, hit)
     return img
 
 

@@ -211,17 +211,22 @@ def test_gutter_takes_the_islands_colours_at_every_mip_level():
         level = level.reshape(level.shape[0] // 2, 2, level.shape[1] // 2, 2, 3).mean(axis=(1, 3))
 
 
-def test_push_pull_keeps_known_texels_and_blends_between_neighbours():
-    from usdmorph.warp import fill_gutter
+def test_the_gutter_takes_the_colour_of_the_nearest_island_texel():
+    from scipy import ndimage
 
-    img = np.zeros((16, 16, 3), np.float32)
-    known = np.zeros((16, 16), bool)
-    img[:, :4] = (1, 0, 0)
-    img[:, 12:] = (0, 0, 1)
-    known[:, :4] = known[:, 12:] = True
+    from usdmorph.warp import dilate_gutter
+
+    rng = np.random.default_rng(5)
+    img = rng.random((96, 80, 3), dtype=np.float32)
+    known = rng.random((96, 80)) > 0.97
     before = img.copy()
-    fill_gutter(img, known)
+    dilate_gutter(img, known)
     assert np.array_equal(img[known], before[known])
-    gap = img[:, 4:12]
-    assert np.all(gap.sum(axis=-1) > 0.99) and np.all(gap[..., 1] == 0)  # red-blue mixes, no black
-    assert gap[:, 0, 0].mean() > gap[:, -1, 0].mean()  # redder near the red island
+    # the colour of a nearest known texel: the same distance as the exact transform's
+    dist, (iy, ix) = ndimage.distance_transform_edt(~known, return_indices=True)
+    y, x = np.mgrid[:96, :80]
+    ky, kx = np.nonzero(known)
+    lut = {tuple(before[a, b]): (a, b) for a, b in zip(ky, kx)}
+    took = np.array([lut[tuple(v)] for v in img.reshape(-1, 3)]).reshape(96, 80, 2)
+    ours = np.hypot(took[..., 0] - y, took[..., 1] - x)
+    assert np.abs(ours - dist).max() < 0.5  # 8SSEDT: nearest, up to ties and sub-texel slack

@@ -30,9 +30,10 @@ PACK_RESOLUTION = 2048
 
 
 def default_padding(size: int) -> int:
-    """Texels between charts for a ``size``² texture: 2 at 1K and below, then size / 512, so
-    charts stay apart in the mip levels a renderer uses at a distance."""
-    return max(2, size // 512)
+    """Texels between charts for a ``size``² texture: 4 up to 1K, then size / 256 (8 at 2K, 16
+    at 4K), so that, with each chart's colours dilated halfway into the gutter, MIP levels 0-2
+    (0-3 at 2K and up) average a chart's border with that chart's own colours."""
+    return max(4, size // 256)
 
 
 @dataclass(frozen=True)

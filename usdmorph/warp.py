@@ -5,7 +5,8 @@ barycentric coordinates there (``raster.rasterize``), the same barycentric point
 input-map triangle J, and a filtered lookup of the input texture at that point (lanczos3,
 Catmull-Rom bicubic, bilinear or the thesis's nearest copy; supersampled over the texel's
 footprint where the map shrinks the texture). Texels within two texels of a triangle take its
-border's colour (``raster`` ring); the rest of the gutter is filled by push-pull.
+border's colour (``raster`` ring); the rest of the gutter takes the colour of the nearest
+texel that has a triangle (dilation).
 """
 
 from __future__ import annotations
@@ -293,72 +294,68 @@ def warp_texture(
     if filter in ("bicubic", "lanczos3"):
         np.maximum(out, 0.0, out=out)  # negative lobes must not make negative light
     if not hit.all():
-        fill_gutter(out, hit)
+        dilate_gutter(out, hit)
     return out
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
-def _push(colour, weight):
-    """Sum 2x2 blocks (the last row and column stand alone when the size is odd)."""
-    h, w, ch = colour.shape
-    h2, w2 = (h + 1) // 2, (w + 1) // 2
-    c2 = np.zeros((h2, w2, ch), dtype=np.float32)
-    w2a = np.zeros((h2, w2), dtype=np.float32)
-    for y in numba.prange(h2):
-        for x in range(w2):
-            for dy in range(2):
-                yy = 2 * y + dy
-                if yy >= h:
-                    continue
-                for dx in range(2):
-                    xx = 2 * x + dx
-                    if xx >= w:
-                        continue
-                    wt = weight[yy, xx]
-                    if wt > 0:
-                        w2a[y, x] += wt
-                        for c in range(ch):
-                            c2[y, x, c] += colour[yy, xx, c]
-    return c2, w2a
-
-
-@numba.njit(cache=True, nogil=True, parallel=True)
-def _pull(colour, weight, coarse, out):
-    """Each texel: its own average where it has weight, else the coarser level's value."""
-    h, w, ch = colour.shape
-    for y in numba.prange(h):
+@numba.njit(cache=True, nogil=True)
+def _nearest_known(known):
+    """(h, w, 2) int32 offsets (dy, dx) from every texel to a nearest known texel: 8SSEDT, two
+    sweeps of the image propagating offset vectors (near-exact Euclidean, O(texels))."""
+    h, w = known.shape
+    big = 1 << 14
+    off = np.empty((h, w, 2), dtype=np.int32)
+    for y in range(h):
         for x in range(w):
-            wt = weight[y, x]
-            for c in range(ch):
-                out[y, x, c] = colour[y, x, c] / wt if wt > 0 else coarse[y // 2, x // 2, c]
+            if known[y, x]:
+                off[y, x, 0] = 0
+                off[y, x, 1] = 0
+            else:
+                off[y, x, 0] = big
+                off[y, x, 1] = big
 
+    def better(y, x, ny, nx):
+        if ny < 0 or ny >= h or nx < 0 or nx >= w:
+            return
+        dy = off[ny, nx, 0] + (ny - y)
+        dx = off[ny, nx, 1] + (nx - x)
+        if dy * dy + dx * dx < off[y, x, 0] * off[y, x, 0] + off[y, x, 1] * off[y, x, 1]:
+            off[y, x, 0] = dy
+            off[y, x, 1] = dx
 
-def fill_gutter(img: np.ndarray, known: np.ndarray) -> None:
-    """Fill the texels of ``img`` (h, w, ch) where ``known`` (h, w) is False, in place, by
-    push-pull: average the known texels into a pyramid of 2x2 blocks, then fill every unknown
-    texel from the first coarser level that has a value there. Gutters take the colours of the
-    islands around them, so a renderer's mip levels do not darken island borders."""
-    levels = []
-    colour, weight = img, known.astype(np.float32)  # level 0: unknown texels have no weight
-    while True:
-        levels.append((colour, weight))
-        if weight.shape == (1, 1):
-            break
-        colour, weight = _push(colour, weight)
-    colour, weight = levels[-1]
-    value = (colour / np.maximum(weight, 1e-30)[..., None]).astype(np.float32)
-    for colour, weight in reversed(levels[1:-1]):
-        finer = np.empty_like(colour)
-        _pull(colour, weight, value, finer)
-        value = finer
-    _fill(img, levels[0][1], value)
+    for y in range(h):  # downwards: from above, then from the left, then from the right
+        for x in range(w):
+            better(y, x, y - 1, x)
+            better(y, x, y - 1, x - 1)
+            better(y, x, y - 1, x + 1)
+            better(y, x, y, x - 1)
+        for x in range(w - 1, -1, -1):
+            better(y, x, y, x + 1)
+    for y in range(h - 1, -1, -1):  # upwards: from below, then from the right, then the left
+        for x in range(w - 1, -1, -1):
+            better(y, x, y + 1, x)
+            better(y, x, y + 1, x - 1)
+            better(y, x, y + 1, x + 1)
+            better(y, x, y, x + 1)
+        for x in range(w):
+            better(y, x, y, x - 1)
+    return off
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _fill(img, weight, coarse):
+def _dilate(img, off):
     h, w, ch = img.shape
     for y in numba.prange(h):
         for x in range(w):
-            if weight[y, x] == 0:
+            dy = off[y, x, 0]
+            dx = off[y, x, 1]
+            if dy != 0 or dx != 0:
                 for c in range(ch):
-                    img[y, x, c] = coarse[y // 2, x // 2, c]
+                    img[y, x, c] = img[y + dy, x + dx, c]
+
+
+def dilate_gutter(img: np.ndarray, known: np.ndarray) -> None:
+    """Fill every texel of ``img`` (h, w, ch) where ``known`` is False, in place, with the colour
+    of a nearest known texel: each island's colours run out to halfway to the next island, so
+    MIP levels averaging an island's border see that island, not its neighbours."""
+    _dilate(img, _nearest_known(np.ascontiguousarray(known)))
