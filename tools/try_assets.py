@@ -8,12 +8,15 @@ another UV map and another texture:
                    and tinted. The maps differ by one rotation, as the thesis assumes, so the
                    two warped textures must agree (tint removed) wherever the surface is.
   --mode xatlas    the copy is re-unwrapped with xatlas (other cuts, other islands), its
-                   texture baked into that map and tinted. The thesis's rotate method is not
-                   built for this; the figures show how far off it is (issue 4 fixes it).
+                   texture baked into that map and tinted. The thesis's rotate method folds
+                   here; arap (the default) must not.
 
 Run by hand:  python tools/try_assets.py [--mode similar|xatlas|both] [--size 1024] [--out DIR]
-Prints one row per model: triangles, estimated rotation, flipped triangles, agreement of the
-two warped textures (PSNR over covered texels), validator and MaterialX findings, seconds.
+              [--uv-methods arap rotate]
+Prints one row per model and method: triangles, estimated rotation, flipped and degenerate
+triangles (shared map and inputs), charts, overlap, distortion p95 and density kept against
+each input, agreement of the two warped textures (PSNR over covered texels), validator and
+MaterialX findings, seconds.
 """
 
 from __future__ import annotations
