@@ -137,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
     uv = result.report["shared_uv"]
-    logger.info("wrote %s (%s shared map: %d charts, %d flipped triangles, overlap %.4f%%)", result.output,
+    logger.info("wrote %s (%s shared map: charts %d, flipped triangles %d, overlap %.4f%%)", result.output,
                 uv["method"], uv["quality"]["charts"], uv["flipped_triangles"], 100 * uv["quality"]["overlap"])
     if args.json:
         print(json.dumps(result.report, indent=2, sort_keys=True, default=str))

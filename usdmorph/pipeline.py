@@ -252,7 +252,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
                                   input_sizes=((src_img.width, src_img.height), (tgt_img.width, tgt_img.height)))
     q = shared.quality
     inputs = q["inputs"]
-    log.info("shared map: %d charts (%d mirrored, %d repaired); %d flipped, %d degenerate triangles, overlap %.4f%% "
+    log.info("shared map: charts %d (mirrored %d, repaired %d); flipped %d, degenerate %d triangles, overlap %.4f%% "
              "(source map: %d flipped, %d degenerate; target map: %d, %d)", q["charts"], shared.mirrored_charts,
              shared.repaired_charts, shared.flipped, shared.degenerate, 100 * q["overlap"],
              inputs["source"]["flipped_triangles"], inputs["source"]["degenerate_triangles"],
