@@ -19,6 +19,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .uvmap import edge_matrix, inverse_2x2
+
 #: relative weight of the pull towards the linear blend: fixes each chart's translation
 REGULARISATION = 1e-9
 #: the weight, relative to a good triangle's, of one that is bad in both maps
@@ -44,16 +46,8 @@ def rest_frames(points: np.ndarray, tri_points: np.ndarray) -> tuple[np.ndarray,
 def gradient_basis(rest: np.ndarray, area: np.ndarray) -> np.ndarray:
     """(t, 3, 2) G with J = U^T G the Jacobian of the map rest -> U for corners U (3, 2);
     zero for triangles of no area."""
-    d = np.stack([rest[:, 1] - rest[:, 0], rest[:, 2] - rest[:, 0]], axis=2)  # columns: edges
-    det = d[:, 0, 0] * d[:, 1, 1] - d[:, 0, 1] * d[:, 1, 0]
-    ok = (area > 0) & (np.abs(det) > 0)
-    inv = np.zeros_like(d)
-    safe = np.where(ok, det, 1.0)
-    inv[:, 0, 0] = d[:, 1, 1] / safe
-    inv[:, 0, 1] = -d[:, 0, 1] / safe
-    inv[:, 1, 0] = -d[:, 1, 0] / safe
-    inv[:, 1, 1] = d[:, 0, 0] / safe
-    inv[~ok] = 0.0
+    inv, _ok = inverse_2x2(edge_matrix(rest))
+    inv[area <= 0] = 0.0
     base = np.array([[-1.0, -1.0], [1.0, 0.0], [0.0, 1.0]])
     return np.einsum("ij,tjk->tik", base, inv)
 
@@ -61,21 +55,6 @@ def gradient_basis(rest: np.ndarray, area: np.ndarray) -> np.ndarray:
 def jacobians(tri_st: np.ndarray, grad: np.ndarray) -> np.ndarray:
     """(t, 2, 2) Jacobians of the maps rest -> tri_st."""
     return np.einsum("tji,tjk->tik", tri_st, grad)
-
-
-def _det(m: np.ndarray) -> np.ndarray:
-    return m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
-
-
-def _inv(m: np.ndarray) -> np.ndarray:
-    det = _det(m)
-    det = np.where(det != 0, det, 1.0)
-    out = np.empty_like(m)
-    out[:, 0, 0] = m[:, 1, 1] / det
-    out[:, 0, 1] = -m[:, 0, 1] / det
-    out[:, 1, 0] = -m[:, 1, 0] / det
-    out[:, 1, 1] = m[:, 0, 0] / det
-    return out
 
 
 def triangle_adjacency(tri_values: np.ndarray):
@@ -169,7 +148,7 @@ def ideal_jacobians(j_src: np.ndarray, j_tgt: np.ndarray, good_src: np.ndarray, 
     out = (1.0 - blend) * j_src + blend * j_tgt
     both = good_src & good_tgt
     if np.any(both):
-        a = np.einsum("tij,tjk->tik", j_tgt[both], _inv(j_src[both]))  # source shape -> target shape
+        a = np.einsum("tij,tjk->tik", j_tgt[both], inverse_2x2(j_src[both])[0])  # source shape -> target shape
         gamma = np.arctan2(a[:, 1, 0] - a[:, 0, 1], a[:, 0, 0] + a[:, 1, 1])
         if unwrap is not None:
             full = np.zeros(len(both))

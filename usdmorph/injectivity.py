@@ -90,9 +90,6 @@ class ChartFaults:
     degenerate: np.ndarray
     crossings: np.ndarray
 
-    def total(self) -> np.ndarray:
-        return self.flipped + self.degenerate + self.crossings
-
 
 def chart_faults(values: np.ndarray, tri_values: np.ndarray, labels: np.ndarray, count: int,
                  edges: np.ndarray, edge_chart: np.ndarray) -> ChartFaults:
@@ -141,14 +138,6 @@ def safe_step(start_tri: np.ndarray, end_tri: np.ndarray, orientation: np.ndarra
     limit = np.where(keep, limit, 1.0)
     step = float(min(1.0, limit.min(initial=1.0)))
     return step, keep & (limit < 1.0)
-
-
-@dataclass(frozen=True)
-class Repair:
-    chart: int
-    start: str  # "source" or "target": the input piece the repair started from
-    step: float  # how far towards the interpolated layout it got (1 = all the way)
-    rounds: int
 
 
 def repair_chart(values_start: np.ndarray, values_end: np.ndarray, tri_values: np.ndarray,

@@ -154,6 +154,7 @@ def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np
         # the repairs, the smallest steps (the most held back) first, at most 20 listed
         "repaired_charts": {"count": len(repairs), "charts": sorted(repairs, key=lambda r: r["step"])[:20]},
         "packed_pieces": packed.pieces,
+        "boxed_pieces": packed.boxed_pieces,
         "parked_triangles": packed.parked_triangles,
         "split_values": packed.split_values,
         "padding_texels": round(packed.padding_texels, 3),

@@ -21,6 +21,25 @@ def signed_areas(tri_st: np.ndarray) -> np.ndarray:
     return 0.5 * (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
 
 
+def edge_matrix(tri: np.ndarray) -> np.ndarray:
+    """(t, 3, 2) triangles -> (t, 2, 2) with the edges corner0->1 and corner0->2 as columns."""
+    return np.stack([tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]], axis=2)
+
+
+def inverse_2x2(m: np.ndarray, tol: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(t, 2, 2) -> (inverses, (t,) ok); zero where |det| <= ``tol`` (not invertible)."""
+    det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+    ok = np.abs(det) > tol
+    safe = np.where(ok, det, 1.0)
+    inv = np.empty_like(m, dtype=np.float64)
+    inv[:, 0, 0] = m[:, 1, 1] / safe
+    inv[:, 0, 1] = -m[:, 0, 1] / safe
+    inv[:, 1, 0] = -m[:, 1, 0] / safe
+    inv[:, 1, 1] = m[:, 0, 0] / safe
+    inv[~ok] = 0.0
+    return inv, ok
+
+
 def estimate_rotation(src_tri: np.ndarray, tgt_tri: np.ndarray) -> float:
     """The angle (radians) that best rotates the source triangles onto the target's.
 

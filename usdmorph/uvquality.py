@@ -16,7 +16,7 @@ import numpy as np
 
 from .charts import degenerate_mask
 from .raster import coverage_count
-from .uvmap import signed_areas
+from .uvmap import edge_matrix, inverse_2x2, signed_areas
 
 
 def _weighted_quantile(x: np.ndarray, w: np.ndarray, q: float) -> float:
@@ -40,9 +40,7 @@ def _stats(x: np.ndarray, w: np.ndarray) -> dict:
 def distortion(shared_tri: np.ndarray, input_tri: np.ndarray, weight: np.ndarray) -> dict:
     """Angle and area distortion of the shared map against one input map (module docstring)."""
     ok = ~degenerate_mask(shared_tri) & ~degenerate_mask(input_tri)
-    a = np.stack([input_tri[ok, 1] - input_tri[ok, 0], input_tri[ok, 2] - input_tri[ok, 0]], axis=2)
-    b = np.stack([shared_tri[ok, 1] - shared_tri[ok, 0], shared_tri[ok, 2] - shared_tri[ok, 0]], axis=2)
-    m = np.einsum("tij,tjk->tik", b, np.linalg.inv(a))  # input -> shared
+    m = np.einsum("tij,tjk->tik", edge_matrix(shared_tri[ok]), inverse_2x2(edge_matrix(input_tri[ok]))[0])  # input -> shared
     sv = np.linalg.svd(m, compute_uv=False)
     s1, s2 = sv[:, 0], np.maximum(sv[:, 1], 1e-300)
     w = weight[ok]

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .raster import rasterize
+from .raster import rasterize, uv_to_pixel
+from .uvmap import edge_matrix, inverse_2x2
 
 FILTERS = ("lanczos3", "bicubic", "bilinear", "nearest")
 #: the separable reconstruction kernels: code, support radius in texels
@@ -85,24 +86,14 @@ def _wrap(i, n, mode):
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _weight(kind, d):
-    """Kernel weight at distance d texels: 1 bilinear (tent), 2 bicubic (Catmull-Rom,
-    a = -0.5), 3 lanczos3."""
+def _catmull_rom(d):
+    """Catmull-Rom (bicubic, a = -0.5) weight at distance d texels."""
     d = abs(d)
-    if kind == 1:
-        return max(0.0, 1.0 - d)
-    if kind == 2:
-        if d < 1.0:
-            return (1.5 * d - 2.5) * d * d + 1.0
-        if d < 2.0:
-            return ((-0.5 * d + 2.5) * d - 4.0) * d + 2.0
-        return 0.0
-    if d < 1e-9:
-        return 1.0
-    if d >= 3.0:
-        return 0.0
-    pd = np.pi * d
-    return 3.0 * np.sin(pd) * np.sin(pd / 3.0) / (pd * pd)
+    if d < 1.0:
+        return (1.5 * d - 2.5) * d * d + 1.0
+    if d < 2.0:
+        return ((-0.5 * d + 2.5) * d - 4.0) * d + 2.0
+    return 0.0
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -155,9 +146,9 @@ def _lookup(texture, px, py, kind, radius, wrap_s, wrap_t, acc, wx, wy):
         sx = 0.0
         sy = 0.0
         for i in range(n):
-            wx[i] = _weight(kind, px - (x0 + i))
+            wx[i] = _catmull_rom(px - (x0 + i))
             sx += wx[i]
-            wy[i] = _weight(kind, py - (y0 + i))
+            wy[i] = _catmull_rom(py - (y0 + i))
             sy += wy[i]
         norm = 1.0 / (sx * sy)
     if x0 >= 0 and y0 >= 0 and x0 + n <= tw and y0 + n <= th:  # all taps inside: no wrapping
@@ -235,23 +226,10 @@ def pixel_jacobians(shared_tri_st: np.ndarray, input_tri_st: np.ndarray, out_siz
                     in_size: tuple[int, int]) -> np.ndarray:
     """(t, 2, 2) per triangle: input-texture pixels per output pixel (d in_px / d out_px);
     zero for triangles of no area in the shared map."""
-    from .raster import uv_to_pixel
-
     a = uv_to_pixel(shared_tri_st.reshape(-1, 2), *out_size).reshape(-1, 3, 2)
     b = uv_to_pixel(input_tri_st.reshape(-1, 2), *in_size).reshape(-1, 3, 2)
-    da = np.stack([a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]], axis=2)  # columns: edges
-    db = np.stack([b[:, 1] - b[:, 0], b[:, 2] - b[:, 0]], axis=2)
-    det = da[:, 0, 0] * da[:, 1, 1] - da[:, 0, 1] * da[:, 1, 0]
-    ok = np.abs(det) > 1e-12
-    inv = np.zeros_like(da)
-    safe = np.where(ok, det, 1.0)
-    inv[:, 0, 0] = da[:, 1, 1] / safe
-    inv[:, 0, 1] = -da[:, 0, 1] / safe
-    inv[:, 1, 0] = -da[:, 1, 0] / safe
-    inv[:, 1, 1] = da[:, 0, 0] / safe
-    jac = np.einsum("tij,tjk->tik", db, inv)
-    jac[~ok] = 0.0
-    return np.ascontiguousarray(jac)
+    inv, _ok = inverse_2x2(edge_matrix(a), tol=1e-12)  # zero where the shared triangle is flat
+    return np.ascontiguousarray(np.einsum("tij,tjk->tik", edge_matrix(b), inv))
 
 
 def warp_texture(
