@@ -41,7 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--target-colorspace", choices=["auto", "sRGB", "raw"], help="decode the target texture as this")
     g = p.add_argument_group("shared UV map and textures")
     g.add_argument("--uv-method", default="arap", choices=["arap", "rotate"],
-                   help="arap: charts from both maps' seams, as-rigid-as-possible interpolation, no folds, packed; "
+                   help="arap: charts from both maps' seams, as-rigid-as-possible interpolation, no more folds than the better input map, packed; "
                    "rotate: the thesis's one global rotation and linear blend (default: arap)")
     g.add_argument("--uv-blend", type=float, default=0.5, metavar="T", help="0 = like the source map, 1 = like the target map (default 0.5)")
     g.add_argument("--texture-size", type=int, metavar="N", help="warped texture size NxN (default: the larger input)")
