@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from usdmorph.raster import uv_to_pixel
+from usdmorph.seams import find_seams
+from usdmorph.warp import compute_coverage, dilate_gutter
 
 
 def bilinear(img: np.ndarray, st: np.ndarray) -> np.ndarray:
@@ -56,3 +58,59 @@ def sharp_pattern(st: np.ndarray, cycles: float = 100.0) -> np.ndarray:
     return np.stack([0.5 + 0.4 * np.sin(2 * np.pi * f * s) * np.cos(2 * np.pi * f * 0.7 * t),
                      0.5 + 0.4 * np.cos(2 * np.pi * (f * 0.8 * s + f * 0.5 * t)),
                      0.5 + 0.3 * np.sin(2 * np.pi * f * 1.1 * (s - t))], axis=-1)
+
+
+# seams: a texture painted from the surface, and points on both sides of every seam
+
+def mip_box(img: np.ndarray) -> np.ndarray:
+    """The next MIP level: 2x2 box average (what maketx --tiled writes, for even sizes)."""
+    h, w = img.shape[0] // 2 * 2, img.shape[1] // 2 * 2
+    return img[:h, :w].reshape(h // 2, 2, w // 2, 2, -1).mean(axis=(1, 3))
+
+
+def surface_colour(p: np.ndarray) -> np.ndarray:
+    """A smooth colour field of points on the unit sphere (..., 3) -> (..., 3) in [0.1, 0.9]."""
+    return 0.5 + 0.4 * np.stack([np.sin(3 * p[..., 0] + 1), np.cos(2 * p[..., 1] - p[..., 2]), np.sin(2.5 * p[..., 2])], -1)
+
+
+def paint(uv, tris, points, indices, size: int, seamless: bool = False, reach: float = 8.0) -> np.ndarray:
+    """The texture of a UV map showing ``surface_colour``. A 'bleed' painter (the default) paints
+    the islands and 4 texels around them with the colour of their nearest border point and
+    dilates the rest of the gutter; a ``seamless`` one paints the gutter near seams with the
+    surface across them (usdmorph's own seam-aware gutter, as a texture baker would)."""
+    tri_st = uv.corners()[tris.corners]
+    seams = find_seams(indices[tris.corners], uv.corner_index[tris.corners]) if seamless else None
+    cov = compute_coverage(tri_st, (size, size), ring=4, seams=seams, reach=reach)
+    img = np.zeros((size, size, 3), np.float32)
+    hit = cov.tri_id >= 0
+    k = cov.tri_id[hit]
+    p = np.einsum("nj,njc->nc", cov.bary[hit].astype(np.float64), points[indices[tris.corners]][k])
+    img[hit] = surface_colour(p / np.linalg.norm(p, axis=1, keepdims=True))
+    dilate_gutter(img, hit)
+    return img
+
+
+def seam_points(shared, tris, indices, samples=(0.25, 0.5, 0.75)):
+    """(n, 2) st on one side and (n, 2) on the other of every seam edge, at ``samples``."""
+    corner_val = shared.corner_index[tris.corners]  # (t, 3)
+    corner_pt = indices[tris.corners]
+    rows = []
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        pa, pb = corner_pt[:, a], corner_pt[:, b]
+        flip = pa > pb
+        key = np.where(flip, pb, pa) * (indices.max() + 1) + np.where(flip, pa, pb)
+        va, vb = np.where(flip, corner_val[:, b], corner_val[:, a]), np.where(flip, corner_val[:, a], corner_val[:, b])
+        rows.append(np.stack([key, va, vb], axis=1))
+    e = np.concatenate(rows)
+    order = np.argsort(e[:, 0], kind="stable")
+    e = e[order]
+    same = e[1:, 0] == e[:-1, 0]
+    first, second = e[:-1][same], e[1:][same]
+    seam = (first[:, 1] != second[:, 1]) | (first[:, 2] != second[:, 2])
+    first, second = first[seam], second[seam]
+    v = shared.values
+    side_a, side_b = [], []
+    for s in samples:
+        side_a.append((1 - s) * v[first[:, 1]] + s * v[first[:, 2]])
+        side_b.append((1 - s) * v[second[:, 1]] + s * v[second[:, 2]])
+    return np.concatenate(side_a), np.concatenate(side_b)

@@ -245,3 +245,13 @@ def test_sixteen_bit_inputs_keep_their_precision_in_float_exrs(tmp_path, capsys)
         inp = oiio.ImageInput.open(data["textures"][0])
         assert str(inp.spec().format) == fmt and data["exr"]["half"] == (fmt == "half")
         inp.close()
+
+
+def test_padding_sets_the_gap_between_charts(tmp_path, samples, capsys):
+    report = tmp_path / "r.json"
+    code, _o, err = run([*_box(samples), "-o", tmp_path / "m.usdc", "--padding", "24", "--report", report], capsys)
+    assert code == 0, err
+    assert json.loads(report.read_text())["shared_uv"]["quality"]["padding_texels"] >= 24
+    code, _o, err = run([*_box(samples), "-o", tmp_path / "n.usdc", "--padding", "-3"], capsys)
+    assert code != 0 and "--padding -3 must lie in [0, 1024]" in err and "Traceback" not in err
+    assert not (tmp_path / "n.usdc").exists()

@@ -45,6 +45,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "rotate: the thesis's one global rotation and linear blend (default: arap)")
     g.add_argument("--uv-blend", type=float, default=0.5, metavar="T", help="0 = like the source map, 1 = like the target map (default 0.5)")
     g.add_argument("--texture-size", type=int, metavar="N", help="warped texture size NxN (default: the larger input)")
+    g.add_argument("--padding", type=int, metavar="TEXELS",
+                   help="gap between charts in the warped textures (default: max(4, size/256)); the two sides of a seam "
+                   "agree at MIP level k when it is at least 3 x 2^k")
     g.add_argument("--filter", default="bicubic", choices=["bicubic", "lanczos3", "bilinear", "nearest"],
                    help="texture lookup: bicubic (Catmull-Rom, default), lanczos3, bilinear, or nearest (the thesis's copy); "
                    "all but nearest are supersampled where the shared map shrinks the texture")
@@ -109,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
             source_prim=args.source_prim, target_prim=args.target_prim, time=args.time,
             uv_primvar=args.uv_primvar, source_texture=args.source_texture, target_texture=args.target_texture,
             source_colorspace=args.source_colorspace, target_colorspace=args.target_colorspace,
-            uv_method=args.uv_method, uv_blend=args.uv_blend, texture_size=args.texture_size,
+            uv_method=args.uv_method, uv_blend=args.uv_blend, texture_size=args.texture_size, padding=args.padding,
             frames=args.frames, fps=args.fps, fallback_keys=args.fallback_keys,
             material_interface=args.material_interface, filter=args.filter, half=args.half,
             compression=args.compression, tiled=args.tiled, working_space=args.working_space,

@@ -24,6 +24,8 @@ from .usd_shade import ShadingPlan, fallback_key_times
 from .usd_write import StagePlan, write_stage
 from .verify import verify_staged
 from .shared_map import DEFAULT_UV_METHOD, UV_METHODS, build_shared_map
+from .packing import default_padding
+from .seams import find_seams
 from .warp import FILTERS, compute_coverage, set_threads, warp_texture
 
 log = logging.getLogger("usdmorph")
@@ -148,6 +150,7 @@ def morph(
     uv_method: str = DEFAULT_UV_METHOD,
     uv_blend: float = 0.5,
     texture_size: int | None = None,
+    padding: int | None = None,
     frames: tuple[float, float] | str = (1.0, 48.0),
     fps: float = 24.0,
     fallback_keys: int = 5,
@@ -189,6 +192,8 @@ def morph(
         raise UsageError(f"--fps {fps} must be positive.")
     if fallback_keys < 2:
         raise UsageError(f"--fallback-keys {fallback_keys} must be at least 2.")
+    if padding is not None and not 0 <= padding <= 1024:
+        raise UsageError(f"--padding {padding} must lie in [0, 1024] texels.")
     if texture_size is not None and not 1 <= texture_size <= MAX_TEXTURE_SIZE:
         raise UsageError(f"--texture-size {texture_size} must lie in [1, {MAX_TEXTURE_SIZE}].")
     if not (read_timeout > 0 and np.isfinite(read_timeout)):
@@ -219,7 +224,7 @@ def morph(
 
 
 def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar, source_texture, target_texture,
-           source_colorspace, target_colorspace, uv_method, uv_blend, texture_size, frames, fps, fallback_keys,
+           source_colorspace, target_colorspace, uv_method, uv_blend, texture_size, padding, frames, fps, fallback_keys,
            material_interface, filter, half, compression, tiled, working_space, force, debug_images, report, threads, read_timeout, read_memory_mb,
            wait_lock, isolate, start, end, scratch) -> MorphResult:
     timer = _Timer()
@@ -248,7 +253,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     with timer.step("shared_uv", f"building the shared UV map ({uv_method}, blend {uv_blend:g})"):
         tris = triangulate(src.face_counts)
         shared = build_shared_map(src.uv, tgt.uv, tris, src.points, tgt.points, src.face_indices, method=uv_method,
-                                  blend=uv_blend, size=size,
+                                  blend=uv_blend, size=size, padding=padding,
                                   input_sizes=((src_img.width, src_img.height), (tgt_img.width, tgt_img.height)))
     q = shared.quality
     inputs = q["inputs"]
@@ -265,7 +270,9 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
 
     shared_tri = shared.corners()[tris.corners]
     with timer.step("rasterize", f"rasterising the shared map at {size}x{size}"):
-        coverage = compute_coverage(shared_tri, (size, size))
+        seams = find_seams(src.face_indices[tris.corners], shared.corner_index[tris.corners])
+        reach = shared.quality.get("padding_texels") or (default_padding(size) if padding is None else padding)
+        coverage = compute_coverage(shared_tri, (size, size), seams=seams, reach=max(float(reach), 2.0))
     warped = {}
     with timer.step("warp", "warping both textures into the shared map"):
         for role, mesh, img in (("source", src, src_img), ("target", tgt, tgt_img)):

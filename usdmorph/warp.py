@@ -5,8 +5,8 @@ barycentric coordinates there (``raster.rasterize``), the same barycentric point
 input-map triangle J, and a filtered lookup of the input texture at that point (lanczos3,
 Catmull-Rom bicubic, bilinear or the thesis's nearest copy; supersampled over the texel's
 footprint where the map shrinks the texture). Texels within two texels of a triangle take its
-border's colour (``raster`` ring); the rest of the gutter takes the colour of the nearest
-texel that has a triangle (dilation).
+border's colour (``raster`` ring), or, near a seam, the surface across it (``seams``); the
+rest of the gutter takes the colour of the nearest texel that has one (dilation).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numba
 import numpy as np
 
 from .raster import rasterize, uv_to_pixel
+from .seams import Seams, continue_across
 from .uvmap import edge_matrix, inverse_2x2
 
 FILTERS = ("lanczos3", "bicubic", "bilinear", "nearest")
@@ -42,6 +43,7 @@ class Coverage:
     bary: np.ndarray
     inside: np.ndarray
     tri_st: np.ndarray | None = None  # (t, 3, 2) the shared-map triangles it was made from
+    gutter_offsets: np.ndarray | None = None  # (h, w, 2) int32 to a nearest texel with a triangle
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -58,12 +60,20 @@ def set_threads(count: int) -> None:
         numba.set_num_threads(max(1, min(int(count), numba.config.NUMBA_NUM_THREADS)))
 
 
-def compute_coverage(shared_tri_st: np.ndarray, size: tuple[int, int], ring: float = 2.0) -> Coverage:
-    """Rasterise the shared map once. ``size`` is (width, height)."""
+def compute_coverage(shared_tri_st: np.ndarray, size: tuple[int, int], ring: float = 2.0,
+                     seams: Seams | None = None, reach: float = 0.0) -> Coverage:
+    """Rasterise the shared map once. ``size`` is (width, height). With ``seams``, gutter
+    texels within ``reach`` texels of a seam show the surface across it (``seams.py``)."""
     width, height = size
     tri_id, bary, inside = rasterize(shared_tri_st, width, height, ring=ring)
+    if seams is not None and reach > 0:
+        tri_px = uv_to_pixel(np.asarray(shared_tri_st, dtype=np.float64).reshape(-1, 2), width, height)
+        continue_across(tri_px.reshape(-1, 3, 2), seams, inside, tri_id, bary, reach)
+    hit = tri_id >= 0
+    # the gutter's dilation depends only on where triangles are: found once for every texture
+    offsets = _nearest_known(hit) if hit.any() and not hit.all() else None
     return Coverage(tri_id=tri_id, bary=bary, inside=inside,
-                    tri_st=np.ascontiguousarray(shared_tri_st, dtype=np.float64))
+                    tri_st=np.ascontiguousarray(shared_tri_st, dtype=np.float64), gutter_offsets=offsets)
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -171,6 +181,37 @@ def _lookup(texture, px, py, kind, radius, wrap_s, wrap_t, acc, wx, wy):
                 acc[c] += wgt * texture[iy, ix, c]
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _bilinear_into(texture, px, py, wrap_s, wrap_t, out, y, x):
+    """The bilinear value at continuous pixel (px, py), written to out[y, x] (the hot path of
+    the bilinear filter: four taps, no weight arrays)."""
+    th, tw, ch = texture.shape
+    fx = np.floor(px)
+    fy = np.floor(py)
+    ax = px - fx
+    ay = py - fy
+    x0 = int(fx)
+    y0 = int(fy)
+    if x0 >= 0 and y0 >= 0 and x0 + 1 < tw and y0 + 1 < th:
+        for c in range(ch):
+            top = texture[y0, x0, c] + ax * (texture[y0, x0 + 1, c] - texture[y0, x0, c])
+            bot = texture[y0 + 1, x0, c] + ax * (texture[y0 + 1, x0 + 1, c] - texture[y0 + 1, x0, c])
+            out[y, x, c] = top + ay * (bot - top)
+        return
+    xa = _wrap(x0, tw, wrap_s)
+    xb = _wrap(x0 + 1, tw, wrap_s)
+    ya = _wrap(y0, th, wrap_t)
+    yb = _wrap(y0 + 1, th, wrap_t)
+    for c in range(ch):
+        v00 = texture[ya, xa, c] if xa >= 0 and ya >= 0 else 0.0
+        v01 = texture[ya, xb, c] if xb >= 0 and ya >= 0 else 0.0
+        v10 = texture[yb, xa, c] if xa >= 0 and yb >= 0 else 0.0
+        v11 = texture[yb, xb, c] if xb >= 0 and yb >= 0 else 0.0
+        top = v00 + ax * (v01 - v00)
+        bot = v10 + ax * (v11 - v10)
+        out[y, x, c] = top + ay * (bot - top)
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _sample(tri_id, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, radius, out):
     """Per output texel: the same barycentric point of the input triangle (thesis eq. 3.11),
@@ -194,6 +235,9 @@ def _sample(tri_id, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, 
             for cc in range(ch):
                 acc[cc] = 0.0
             n = subs[k]
+            if n <= 1 and kind == 1:
+                _bilinear_into(texture, px, py, wrap_s, wrap_t, out, y, x)
+                continue
             if n <= 1:
                 _lookup(texture, px, py, kind, radius, wrap_s, wrap_t, acc, wx, wy)
                 for cc in range(ch):
@@ -272,7 +316,10 @@ def warp_texture(
     if filter in ("bicubic", "lanczos3"):
         np.maximum(out, 0.0, out=out)  # negative lobes must not make negative light
     if not hit.all():
-        dilate_gutter(out, hit)
+        if coverage.gutter_offsets is not None:
+            _dilate(out, coverage.gutter_offsets)
+        else:
+            dilate_gutter(out, hit)
     return out
 
 
