@@ -71,8 +71,10 @@ def write_mesh_layer(
     time_samples: dict | None = None,
     extra_meshes: tuple[str, ...] = (),
     uv_name: str = "st",
+    opacity: bool = False,
 ) -> str:
-    """Write a layer with one textured mesh (and optionally more, untextured)."""
+    """Write a layer with one textured mesh (and optionally more, untextured); ``opacity``: the
+    surface's opacity is the texture's alpha."""
     stage = Usd.Stage.CreateNew(path)
     UsdGeom.SetStageUpAxis(stage, up_axis)
     UsdGeom.SetStageMetersPerUnit(stage, meters_per_unit)
@@ -108,6 +110,8 @@ def write_mesh_layer(
         reader.CreateInput("varname", Sdf.ValueTypeNames.String).Set(uv_name)
         tex.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(reader.CreateOutput("result", Sdf.ValueTypeNames.Float2))
         surf.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3))
+        if opacity:
+            surf.CreateInput("opacity", Sdf.ValueTypeNames.Float).ConnectToSource(tex.CreateOutput("a", Sdf.ValueTypeNames.Float))
         mat.CreateSurfaceOutput().ConnectToSource(surf.CreateOutput("surface", Sdf.ValueTypeNames.Token))
         UsdShade.MaterialBindingAPI.Apply(m.GetPrim()).Bind(mat)
     stage.GetRootLayer().Save()
@@ -115,8 +119,9 @@ def write_mesh_layer(
 
 
 def write_texture(path: str, pixels: np.ndarray) -> str:
+    """Straight colour (+ alpha) float pixels as a float EXR, or an 8-bit sRGB PNG."""
     if path.endswith(".exr"):
-        image_io.write_exr(path, pixels, half=False)
+        image_io.write_exr(path, pixels, half=False, layout={1: "Y", 2: "YA", 3: "RGB", 4: "RGBA"}[pixels.shape[2]])
     else:
         image_io.write_png(path, pixels, linear=True)
     return path

@@ -9,6 +9,7 @@ from pxr import Sdf, Usd, UsdShade, UsdValidation
 MTLX_TYPES = {
     "vector2": {Sdf.ValueTypeNames.Float2},
     "color3": {Sdf.ValueTypeNames.Color3f},
+    "color4": {Sdf.ValueTypeNames.Color4f},
     "float": {Sdf.ValueTypeNames.Float},
     "filename": {Sdf.ValueTypeNames.Asset},
     "string": {Sdf.ValueTypeNames.String},
@@ -114,12 +115,21 @@ def morph_stage_errors(stage: Usd.Stage, source_points, target_points, start: fl
         return errors
     surface, _ = _source_of(material.GetSurfaceOutput("mtlx"))
     mix, _ = _source_of(surface.GetInput("diffuseColor")) if surface else (None, None)
-    need(mix is not None and mix.GetIdAttr().Get() == "ND_mix_color3", "mtlx surface is not fed by ND_mix_color3")
+    kind = "color3"
+    if mix is not None and mix.GetIdAttr().Get() == "ND_convert_color4_color3":  # opacity from alpha
+        kind = "color4"
+        mix, _ = _source_of(mix.GetInput("in"))
+        extract, _ = _source_of(surface.GetInput("opacity"))
+        need(extract is not None and extract.GetIdAttr().Get() == "ND_extract_color4"
+             and extract.GetInput("index").Get() == 3, "mtlx opacity is not the mix's alpha")
+        if extract is not None:
+            need(_source_of(extract.GetInput("in"))[0].GetPrim() == mix.GetPrim(), "mtlx opacity is not the mix's alpha")
+    need(mix is not None and mix.GetIdAttr().Get() == f"ND_mix_{kind}", f"mtlx surface is not fed by ND_mix_{kind}")
     if mix is not None:
         bg, _ = _source_of(mix.GetInput("bg"))
         fg, _ = _source_of(mix.GetInput("fg"))
         for image, name in ((bg, "source_warped.exr"), (fg, "target_warped.exr")):
-            need(image is not None and image.GetIdAttr().Get() == "ND_image_color3", "mix inputs are not ND_image_color3")
+            need(image is not None and image.GetIdAttr().Get() == f"ND_image_{kind}", f"mix inputs are not ND_image_{kind}")
             if image is not None:
                 f = image.GetInput("file").GetAttr()
                 need(f.Get().path.endswith(name) and f.Get().resolvedPath, f"{name} not referenced or not found")
@@ -133,6 +143,10 @@ def morph_stage_errors(stage: Usd.Stage, source_points, target_points, start: fl
     if preview is not None:
         tex, _ = _source_of(preview.GetInput("diffuseColor"))
         need(tex is not None and tex.GetIdAttr().Get() == "UsdUVTexture", "fallback not fed by UsdUVTexture")
+        if kind == "color4":
+            alpha, output = _source_of(preview.GetInput("opacity"))
+            need(alpha is not None and tex is not None and alpha.GetPrim() == tex.GetPrim() and output == "a",
+                 "fallback opacity is not the texture's a")
         if tex is not None:
             need(len(tex.GetInput("file").GetAttr().GetTimeSamples()) == keys, "fallback key count")
             need(tex.GetInput("sourceColorSpace").Get() == "raw", "fallback sourceColorSpace")

@@ -206,7 +206,8 @@ def test_tiled_mipmapped_exrs_with_another_compression(tmp_path, samples, capsys
     code, _o, err = run([*_box(samples), "-o", out, "--tiled", "--compression", "zstd", "--report", report], capsys)
     assert code == 0, err
     data = json.loads(report.read_text())
-    assert data["exr"] == {"half": True, "compression": "zstd", "tiled_mipmapped": True, "color_space": "lin_rec709"}
+    assert data["exr"] == {"half": True, "compression": "zstd", "tiled_mipmapped": True, "color_space": "lin_rec709",
+                           "channels": "RGB", "opacity_from_alpha": False}
     for path in data["textures"]:
         inp = oiio.ImageInput.open(path)
         spec = inp.spec()

@@ -163,17 +163,78 @@ def test_8bit_textures_are_linearised_and_float_ones_are_not(tmp_path):
     assert np.abs(raw.pixels - image_io.linear_to_srgb(img)).max() < 0.003
 
 
-def test_greyscale_texture_becomes_rgb(tmp_path):
+def _write(path, pixels, fmt="uint8", names=None, straight=True):
     import OpenImageIO as oiio
 
-    path = str(tmp_path / "g.png")
-    grey = (np.linspace(0, 255, 64).reshape(8, 8, 1)).astype(np.uint8)
+    spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], pixels.shape[2], fmt)
+    if names:
+        spec.channelnames = tuple(names)
+    if "A" in (names or "RGBA"[: pixels.shape[2]]) and pixels.shape[2] in (2, 4):
+        spec.alpha_channel = pixels.shape[2] - 1
+        spec.attribute("oiio:UnassociatedAlpha", 1 if straight else 0)
     out = oiio.ImageOutput.create(path)
-    out.open(path, oiio.ImageSpec(8, 8, 1, "uint8"))
-    out.write_image(grey)
+    out.open(path, spec)
+    out.write_image(pixels)
     out.close()
-    img = image_io.read_texture(path)
-    assert img.pixels.shape == (8, 8, 3) and np.allclose(img.pixels[..., 0], img.pixels[..., 2])
+    return path
+
+
+def test_greyscale_texture_stays_one_channel(tmp_path):
+    grey = (np.linspace(0, 255, 64).reshape(8, 8, 1)).astype(np.uint8)
+    img = image_io.read_texture(_write(str(tmp_path / "g.png"), grey))
+    assert img.channels == "Y" and img.pixels.shape == (8, 8, 1)
+    np.testing.assert_allclose(img.pixels[..., 0], image_io.srgb_to_linear(grey[..., 0] / 255.0), atol=1e-6)
+
+
+def test_straight_alpha_png_is_linearised_then_premultiplied(tmp_path):
+    """PNG alpha is straight: the colour is decoded from sRGB first, then multiplied by alpha."""
+    rng = np.random.default_rng(3)
+    rgba = rng.integers(0, 256, (8, 8, 4)).astype(np.uint8)
+    img = image_io.read_texture(_write(str(tmp_path / "a.png"), rgba))
+    assert img.channels == "RGBA"
+    alpha = rgba[..., 3:] / 255.0
+    np.testing.assert_allclose(img.pixels[..., 3:], alpha, atol=1e-6)
+    np.testing.assert_allclose(img.pixels[..., :3], image_io.srgb_to_linear(rgba[..., :3] / 255.0) * alpha, atol=1e-5)
+
+
+def test_exr_alpha_is_taken_as_premultiplied_and_grey_alpha_by_name(tmp_path):
+    rng = np.random.default_rng(4)
+    a = rng.random((8, 8, 1)).astype(np.float32)
+    y = (rng.random((8, 8, 1)) * a).astype(np.float32)
+    img = image_io.read_texture(_write(str(tmp_path / "ya.exr"), np.concatenate([y, a], 2), "float", ["Y", "A"],
+                                       straight=False))
+    assert img.channels == "YA"
+    np.testing.assert_allclose(img.pixels, np.concatenate([y, a], 2), atol=1e-7)  # as stored
+    # channel order in the file does not matter; names do
+    rgba = rng.random((8, 8, 4)).astype(np.float32)
+    img = image_io.read_texture(_write(str(tmp_path / "abgr.exr"), rgba, "float", ["A", "B", "G", "R"], straight=False))
+    assert img.channels == "RGBA"
+    np.testing.assert_allclose(img.pixels, rgba[..., [3, 2, 1, 0]], atol=1e-7)
+
+
+def test_premultiplied_filtering_keeps_transparent_colour_out():
+    """A red, fully transparent half beside a green, opaque half: filtering premultiplied
+    colour and making it straight again leaves no red fringe; filtering straight colour would."""
+    from usdmorph import channels
+    from usdmorph.warp import compute_coverage, warp_texture
+
+    colour = np.zeros((16, 16, 3), np.float32)
+    colour[:, :8] = (1, 0, 0)
+    colour[:, 8:] = (0, 1, 0)
+    alpha = np.zeros((16, 16, 1), np.float32)
+    alpha[:, 8:] = 1.0
+    tex = channels.premultiply(colour, alpha)
+    tri = np.array([[[0, 0], [1, 0], [1, 1]], [[0, 0], [1, 1], [0, 1]]], float)
+    shifted = tri * 0.5 + 0.25  # the output magnifies the middle of the texture 2x
+    cov = compute_coverage(shifted, (32, 32))
+    out = channels.unpremultiply(warp_texture(tex, cov, tri, filter="bicubic"), "RGBA")
+    seen = out[..., 3] > 0.01
+    assert seen.any() and (~seen).any()
+    assert out[..., 0][seen].max() < 1e-4  # where any of it shows, the colour is green only
+    np.testing.assert_allclose(out[..., 1][seen], 1.0, atol=1e-4)
+    assert out[..., 3].max() <= 1.0 and out[..., 3].min() >= 0.0
+    straight = warp_texture(np.concatenate([colour, alpha], 2), cov, tri, filter="bicubic")
+    assert straight[..., 0][seen].max() > 0.1  # what straight filtering would have shown
 
 
 def test_end_to_end_fidelity_through_the_written_exrs(tmp_path):

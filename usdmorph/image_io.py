@@ -16,6 +16,7 @@ import numpy as np
 import OpenEXR
 import OpenImageIO as oiio
 
+from . import channels
 from .errors import InputError, InputNotFoundError, ResourceError, UsdMorphError, WriteError, library_text, quote_path, safe_text
 from .magic import mismatch
 from .model import Image
@@ -69,13 +70,21 @@ def _sniff(path: str) -> str:
     return mismatch(path, _FORMAT_BY_EXTENSION.get(os.path.splitext(path)[1].lower()))
 
 
-def _to_rgb(pixels: np.ndarray, names: tuple[str, ...], where: str) -> np.ndarray:
-    """Select colour channels by name; greyscale (Y, or one channel, + alpha) becomes RGB."""
+#: the EXR header attribute that marks usdmorph's straight (unassociated) colour
+STRAIGHT_ALPHA_KEY = "usdmorph:alpha"
+_GREY_NAMES = ("Y", "R", "L", "GRAY", "GREY", "I")
+
+
+def _select_channels(names: tuple[str, ...], where: str) -> tuple[list[int], str]:
+    """Which channels to read, by name, and the layout they make (``channels.LAYOUTS``):
+    R, G, B (+ A), or one grey channel (Y, or the only channel) (+ A)."""
     upper = [n.upper() for n in names]
+    alpha = [upper.index("A")] if "A" in upper else []
     if all(c in upper for c in "RGB"):
-        return pixels[..., [upper.index("R"), upper.index("G"), upper.index("B")]]
-    if len(names) <= 2 and upper[0] in ("Y", "R", "L", "GRAY", "GREY", "I"):
-        return np.repeat(pixels[..., :1], 3, axis=2)
+        return [upper.index("R"), upper.index("G"), upper.index("B"), *alpha], "RGB" + ("A" if alpha else "")
+    grey = [i for i, n in enumerate(upper) if n != "A"]
+    if len(grey) == 1 and (upper[grey[0]] in _GREY_NAMES or len(names) <= 2):
+        return [grey[0], *alpha], "Y" + ("A" if alpha else "")
     raise InputError(f"texture {where} has channels {', '.join(names)} and no R, G, B or Y; "
                      "write the colour as R, G, B (e.g. oiiotool --ch).")
 
@@ -123,7 +132,9 @@ def _read_texture(path: str, origin: str = "", color_space: str = "auto") -> Ima
         raise InputNotFoundError(f"texture {where} does not exist; fix the asset path or pass --source-texture/--target-texture.")
     if os.path.getsize(path) == 0:
         raise InputError(f"texture {where} is empty (0 bytes); the copy is incomplete or the export failed.")
-    inp = oiio.ImageInput.open(path)
+    config = oiio.ImageSpec()
+    config.attribute("oiio:UnassociatedAlpha", 1)  # PNG/TIFF alpha as stored: colour not premultiplied
+    inp = oiio.ImageInput.open(path, config)
     if inp is None:
         raise InputError(f"texture {where} cannot be read{_sniff(path)}: {_oiio_error()}; convert it to one of {SUPPORTED}.")
     try:
@@ -153,19 +164,32 @@ def _read_texture(path: str, origin: str = "", color_space: str = "auto") -> Ima
         pixels = full
     if not np.all(np.isfinite(pixels)):
         pixels = np.nan_to_num(pixels, nan=0.0, posinf=65504.0, neginf=-65504.0)
-    rgb = np.ascontiguousarray(_to_rgb(pixels, tuple(spec.channelnames), where))
+    picked, layout = _select_channels(tuple(spec.channelnames), where)
+    pixels = pixels[..., picked]
     is_integer = spec.format.basetype in (oiio.UINT8, oiio.UINT16, oiio.INT8, oiio.INT16)
     mode = color_space.lower()
     if mode == "auto":
         mode = "srgb" if is_integer else "raw"
-    if mode == "srgb":
-        rgb = srgb_to_linear(rgb)
-        decoded_as = "sRGB"
-    elif mode in ("raw", "linear", "lin_rec709"):
-        decoded_as = "linear"
-    else:
+    if mode not in ("srgb", "raw", "linear", "lin_rec709"):
         raise InputError(f"texture {where} has colour space {color_space!r}; usdmorph reads 'auto', 'sRGB' or 'raw'.")
-    return Image(path=path, pixels=rgb, source_format=f"{fmt} {spec.format}", source_color_space=decoded_as,
+    alpha = channels.has_alpha(layout)
+    # straight colour is what the sRGB curve applies to; EXRs hold premultiplied colour
+    # (usdmorph's own EXRs say they are straight, so its outputs read back as they were written)
+    premultiplied = (alpha and spec.get_int_attribute("oiio:UnassociatedAlpha", 0) == 0
+                     and not spec.get_string_attribute(STRAIGHT_ALPHA_KEY).startswith("straight"))
+    colour = pixels[..., : channels.colour_count(layout)]
+    a = pixels[..., -1:] if alpha else None
+    if premultiplied and mode == "srgb":
+        colour = np.where(a > channels.TRANSPARENT, colour / np.maximum(a, channels.TRANSPARENT), 0.0)
+        premultiplied = False
+    if mode == "srgb":
+        colour = srgb_to_linear(colour)
+    if alpha:
+        data = np.concatenate([colour, a], axis=2) if premultiplied else channels.premultiply(colour, a)
+    else:
+        data = colour
+    return Image(path=path, pixels=np.ascontiguousarray(data, dtype=np.float32), source_format=f"{fmt} {spec.format}",
+                 source_color_space="sRGB" if mode == "srgb" else "linear", channels=layout,
                  metadata={"bits": int(spec.format.size()) * 8})
 
 
@@ -184,16 +208,20 @@ WORKING_SPACES = {
 }
 
 
-def to_working_space(pixels: np.ndarray, space: str) -> np.ndarray:
-    """(h, w, 3) scene-linear Rec.709 -> the same light in ``space`` (OpenImageIO's built-in
-    OCIO configuration; a 3x3 matrix between linear spaces)."""
-    if space == "lin_rec709":
+def to_working_space(pixels: np.ndarray, space: str, layout: str = "RGB") -> np.ndarray:
+    """(h, w, c) scene-linear Rec.709 -> the same light in ``space`` (OpenImageIO's built-in
+    OCIO configuration; a 3x3 matrix between linear spaces, which commutes with premultiplied
+    alpha). Grey stays grey: the white points are adapted, so neutral maps to neutral."""
+    if space == "lin_rec709" or channels.colour_count(layout) == 1:
         return pixels
-    buf = oiio.ImageBufAlgo.colorconvert(oiio.ImageBuf(np.ascontiguousarray(pixels, dtype=np.float32)),
-                                         "lin_rec709", WORKING_SPACES[space][0])
+    colour = np.ascontiguousarray(pixels[..., :3], dtype=np.float32)
+    buf = oiio.ImageBufAlgo.colorconvert(oiio.ImageBuf(colour), "lin_rec709", WORKING_SPACES[space][0])
     if buf.has_error:
         raise InputError(f"cannot convert the textures to {space}: {safe_text(buf.geterror())}")
-    return np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(pixels.shape)
+    out = np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(colour.shape)
+    if channels.has_alpha(layout):
+        out = np.concatenate([out, pixels[..., 3:4]], axis=2)
+    return np.ascontiguousarray(out)
 
 
 #: EXR compressions offered (``--compression``); zip is lossless and what most pipelines expect
@@ -202,18 +230,25 @@ TILE = 64
 
 
 def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = None, half: bool = True,
-              compression: str = "zip", tiled: bool = False) -> None:
-    """Write (h, w, 3) float32 scene-linear as an EXR (R, G, B): scanlines, or 64x64 tiles with
-    a full MIP pyramid (2x2 box-filtered levels down to 1x1) when ``tiled``, what farm
-    renderers read fastest.
+              compression: str = "zip", tiled: bool = False, layout: str = "RGB") -> None:
+    """Write (h, w, len(layout)) float32 scene-linear as an EXR with the layout's channels (Y,
+    Y A, R G B or R G B A; colour straight, see ``channels``): scanlines, or 64x64 tiles with a
+    full MIP pyramid (2x2 box-filtered levels down to 1x1) when ``tiled``, what farm renderers
+    read fastest.
 
     No DateTime or host data is stamped, so equal pixels give equal bytes (faults.md R11).
     """
     data = np.asarray(pixels, dtype=np.float32)
     if half and data.size and (data.max() > 65504.0 or data.min() < -65504.0):
         data = np.clip(data, -65504.0, 65504.0)  # beyond half's range: clamp, never inf
+    names = [*layout]
+    if data.ndim != 3 or data.shape[2] != len(names):
+        raise ValueError(f"pixels of shape {data.shape} do not hold the channels {layout}")
+    metadata = dict(metadata or {})
+    if channels.has_alpha(layout):
+        metadata[STRAIGHT_ALPHA_KEY] = "straight: colour is not premultiplied, as UsdPreviewSurface's diffuseColor"
     if tiled:
-        _write_tiled_exr(path, data, metadata or {}, half, compression)
+        _write_tiled_exr(path, data, metadata, half, compression, names)
         return
     header = {"compression": _EXR_CODES[compression], "type": OpenEXR.scanlineimage}
     for key, value in sorted((metadata or {}).items()):
@@ -224,11 +259,10 @@ def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = N
         return p.astype(np.float16) if half else p
 
     # numpy's float16 conversion releases the GIL: one plane per thread
-    with ThreadPoolExecutor(max_workers=3) as pool:
-        planes = list(pool.map(plane, range(3)))
-    channels = dict(zip("RGB", planes))
+    with ThreadPoolExecutor(max_workers=len(names)) as pool:
+        planes = list(pool.map(plane, range(len(names))))
     try:
-        OpenEXR.File(header, channels).write(path)
+        OpenEXR.File(header, dict(zip(names, planes))).write(path)
     except Exception as exc:  # noqa: BLE001 - OpenEXR raises RuntimeError/OSError alike
         raise WriteError(f"cannot write {quote_path(path)}: {safe_text(exc)}; check free space and permissions.") from exc
 
@@ -240,11 +274,14 @@ _EXR_CODES = {
 }
 
 
-def _write_tiled_exr(path: str, data: np.ndarray, metadata: dict, half: bool, compression: str) -> None:
+def _write_tiled_exr(path: str, data: np.ndarray, metadata: dict, half: bool, compression: str,
+                     names: list[str]) -> None:
     """OpenImageIO's maketx: 64x64 tiles, a box-filtered MIP pyramid down to 1x1. The path is
     a staging file (faults.md D2: OpenImageIO truncates what it writes to)."""
     buf = oiio.ImageBuf(np.ascontiguousarray(data))
     spec = buf.specmod()
+    spec.channelnames = tuple(names)
+    spec.alpha_channel = names.index("A") if "A" in names else -1
     for key, value in sorted(metadata.items()):
         spec.attribute(key, str(value))
     spec.attribute("DateTime", "2000:01:01 00:00:00")  # fixed: equal pixels, equal bytes (D13)
@@ -262,13 +299,16 @@ def _write_tiled_exr(path: str, data: np.ndarray, metadata: dict, half: bool, co
 
 
 def write_png(path: str, pixels: np.ndarray, linear: bool = True) -> None:
-    """Write a picture for people: (h, w, 3|4) float, encoded as 8-bit sRGB PNG."""
+    """Write a picture for people: (h, w, 1-4) float (Y, Y A, R G B, R G B A), straight
+    colour, encoded as 8-bit sRGB PNG (alpha stays linear)."""
     data = np.asarray(pixels, dtype=np.float32)
-    rgb = linear_to_srgb(data[..., :3]) if linear else np.clip(data[..., :3], 0, 1)
-    if data.shape[2] == 4:
-        rgb = np.concatenate([rgb, np.clip(data[..., 3:4], 0, 1)], axis=2)
+    n_colour = 1 if data.shape[2] <= 2 else 3
+    rgb = linear_to_srgb(data[..., :n_colour]) if linear else np.clip(data[..., :n_colour], 0, 1)
+    if data.shape[2] in (2, 4):
+        rgb = np.concatenate([rgb, np.clip(data[..., -1:], 0, 1)], axis=2)
     out8 = np.round(rgb * 255.0).astype(np.uint8)
     spec = oiio.ImageSpec(out8.shape[1], out8.shape[0], out8.shape[2], "uint8")
+    spec.attribute("oiio:UnassociatedAlpha", 1)  # the colour is straight: store it as it is
     out = oiio.ImageOutput.create(path)
     if out is None or not out.open(path, spec):
         raise WriteError(f"cannot write {quote_path(path)}: {_oiio_error(out)}; check the folder exists and is writable.")

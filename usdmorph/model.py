@@ -36,6 +36,7 @@ class TextureRef:
     ``resolved`` is the file to read; ``authored`` the asset path as written; ``origin`` the
     attribute it was found on (``</Looks/M/Tex.inputs:file>``) or ``"--source-texture"``.
     ``wrap`` is (wrapS, wrapT) for lookups outside [0, 1]: repeat, clamp, mirror or black.
+    ``opacity_from_alpha``: the UsdPreviewSurface's ``opacity`` is this texture's ``outputs:a``.
     """
 
     resolved: str
@@ -44,6 +45,7 @@ class TextureRef:
     wrap: tuple[str, str] = ("repeat", "repeat")
     color_space: str = "auto"
     identifier: str = ""  # what to call it in reports: the package path for a texture inside a .usdz
+    opacity_from_alpha: bool = False
 
     @property
     def name(self) -> str:
@@ -123,7 +125,9 @@ class SharedUV:
 class Image:
     """A decoded texture in memory.
 
-    pixels : (h, w, ch) float32, scene-linear, rows from the top of the image.
+    pixels : (h, w, len(channels)) float32, scene-linear, rows from the top of the image,
+    colour premultiplied by alpha where there is alpha.
+    channels : the layout, ``Y``, ``YA``, ``RGB`` or ``RGBA`` (usdmorph.channels).
     """
 
     path: str
@@ -131,6 +135,7 @@ class Image:
     source_format: str
     source_color_space: str
     metadata: dict = field(default_factory=dict)
+    channels: str = "RGB"
 
     @property
     def width(self) -> int:

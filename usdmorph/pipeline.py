@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from . import __version__, commit, image_io, schema, usd_read
+from . import __version__, channels, commit, image_io, schema, usd_read
 from .errors import InputError, UsageError, UsdMorphError, quote_path
 from .mesh import triangulate
 from .isolate import DEFAULT_TIMEOUT_S, run_isolated
@@ -245,9 +245,14 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
         tgt_img = image_io.read_texture(tgt.texture.resolved, tgt.texture.origin, tgt.texture.color_space)
         if half is None:  # half floats unless an input holds more precision than they keep
             half = image_io.fits_half(src_img) and image_io.fits_half(tgt_img)
+        # one channel layout for both ends: colour if either is, alpha if either has it
+        layout = channels.common_layout(src_img.channels, tgt_img.channels)
+        src_img, tgt_img = (replace(img, pixels=channels.conform(img.pixels, img.channels, layout), channels=layout)
+                            for img in (src_img, tgt_img))
         if working_space != "lin_rec709":  # all filtering happens in the working space
-            src_img = replace(src_img, pixels=image_io.to_working_space(src_img.pixels, working_space))
-            tgt_img = replace(tgt_img, pixels=image_io.to_working_space(tgt_img.pixels, working_space))
+            src_img = replace(src_img, pixels=image_io.to_working_space(src_img.pixels, working_space, layout))
+            tgt_img = replace(tgt_img, pixels=image_io.to_working_space(tgt_img.pixels, working_space, layout))
+    opacity = channels.has_alpha(layout) and (src.texture.opacity_from_alpha or tgt.texture.opacity_from_alpha)
 
     size = texture_size or max(src_img.width, src_img.height, tgt_img.width, tgt_img.height)
     with timer.step("shared_uv", f"building the shared UV map ({uv_method}, blend {uv_blend:g})"):
@@ -276,7 +281,9 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     warped = {}
     with timer.step("warp", "warping both textures into the shared map"):
         for role, mesh, img in (("source", src, src_img), ("target", tgt, tgt_img)):
-            warped[role] = warp_texture(img.pixels, coverage, mesh.uv.corners()[tris.corners], wrap=mesh.texture.wrap, filter=filter)
+            # premultiplied in, straight out (usdmorph.channels)
+            premultiplied = warp_texture(img.pixels, coverage, mesh.uv.corners()[tris.corners], wrap=mesh.texture.wrap, filter=filter)
+            warped[role] = channels.unpremultiply(premultiplied, layout)
 
     out_abs = os.path.abspath(output)
     out_dir = os.path.dirname(out_abs)
@@ -286,23 +293,25 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     key_names = [names["source"]] + [f"blend_{k:02d}.exr" for k in range(1, len(keys) - 1)] + [names["target"]]
     texture_files = [*names.values(), *key_names[1:-1]]
     bytes_per = (2 if half else 4) * (4 / 3 if tiled else 1)  # a MIP pyramid adds a third
-    commit.check_free_space(output, int(len(texture_files) * size * size * 3 * bytes_per)
+    commit.check_free_space(output, int(len(texture_files) * size * size * len(layout) * bytes_per)
                             + 64 * (len(src.points) + len(src.face_indices)) + (1 << 20))
     with commit.Staging(output) as staging:
         with timer.step("write", f"writing {output} and {len(texture_files)} EXRs"):
             tool = f"usdmorph {__version__}"
             for role, img in (("source", src_img), ("target", tgt_img)):
-                image_io.write_exr(staging.texture_path(names[role]), warped[role], half=half, compression=compression, tiled=tiled,
+                image_io.write_exr(staging.texture_path(names[role]), warped[role], half=half, compression=compression,
+                                   tiled=tiled, layout=layout,
                                    metadata={"software": tool, "usdmorph:inputTexture": os.path.basename(img.path),
                                              "oiio:ColorSpace": working_space})
             for (_t, w), name in list(zip(keys, key_names))[1:-1]:
                 blend = (1.0 - w) * warped["source"] + w * warped["target"]  # thesis eq. 3.13
                 image_io.write_exr(staging.texture_path(name), blend, half=half, compression=compression, tiled=tiled,
+                                   layout=layout,
                                    metadata={"software": tool, "usdmorph:blendWeight": f"{w:.6g}",
                                              "oiio:ColorSpace": working_space})
             folder = staging.seal_textures()
             plan = _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
-                               uv_method, uv_blend, uv_primvar, material_interface, working_space)
+                               uv_method, uv_blend, uv_primvar, material_interface, working_space, layout, opacity)
             write_stage(staging.stage_path, plan)
         with timer.step("verify", "verifying the written files in a fresh process"):
             staged = [os.path.join(staging.texture_dir, n) for n in texture_files]
@@ -342,7 +351,8 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
         "texture_size": [size, size],
         "texel_coverage": round(coverage.covered_fraction, 6),
         "filter": filter,
-        "exr": {"half": half, "compression": compression, "tiled_mipmapped": tiled, "color_space": working_space},
+        "exr": {"half": half, "compression": compression, "tiled_mipmapped": tiled, "color_space": working_space,
+                "channels": layout, "opacity_from_alpha": opacity},
         "frames": [start, end],
         "fps": fps,
         "triangles": int(len(tris.corners)),
@@ -354,7 +364,8 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
 
 
 def _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
-                uv_method, uv_blend, uv_primvar, material_interface, working_space="lin_rec709") -> StagePlan:
+                uv_method, uv_blend, uv_primvar, material_interface, working_space="lin_rec709", layout="RGB",
+                opacity=False) -> StagePlan:
     """Everything the output stage holds; texture paths are relative to the output layer."""
     out_dir = os.path.dirname(os.path.abspath(output))
 
@@ -383,6 +394,7 @@ def _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start,
         fallback_keys=tuple((t, w, asset(n)) for (t, w), n in zip(keys, key_names)),
         start=start, end=end, material_interface=material_interface, uv_primvar=uv_primvar,
         color_space=image_io.WORKING_SPACES[working_space][1], usd_color_space=image_io.WORKING_SPACES[working_space][2],
+        channels=layout, opacity=opacity,
     )
     indexed = shared.interpolation == "faceVarying"
     return StagePlan(
@@ -445,10 +457,10 @@ def write_debug_images(folder: str, src: MeshData, tgt: MeshData, src_img: Image
     u_tri = shared.corners()[tris.corners]
     s_val, t_val, u_val = (x[tris.corners] for x in (src.uv.corner_index, tgt.uv.corner_index, shared.corner_index))
     pics = {
-        "source_uv.png": draw_uv_layout(src_img.pixels, s_tri, size, s_val),
-        "target_uv.png": draw_uv_layout(tgt_img.pixels, t_tri, size, t_val),
-        "shared_uv_source.png": draw_uv_layout(warped["source"], u_tri, size, u_val),
-        "shared_uv_target.png": draw_uv_layout(warped["target"], u_tri, size, u_val),
+        "source_uv.png": draw_uv_layout(channels.display_rgb(src_img.pixels, src_img.channels), s_tri, size, s_val),
+        "target_uv.png": draw_uv_layout(channels.display_rgb(tgt_img.pixels, tgt_img.channels), t_tri, size, t_val),
+        "shared_uv_source.png": draw_uv_layout(channels.display_rgb(warped["source"], src_img.channels, premultiplied=False), u_tri, size, u_val),
+        "shared_uv_target.png": draw_uv_layout(channels.display_rgb(warped["target"], tgt_img.channels, premultiplied=False), u_tri, size, u_val),
     }
     pics["uv_maps.png"] = side_by_side([pics["source_uv.png"], pics["target_uv.png"], pics["shared_uv_source.png"], pics["shared_uv_target.png"]])
     written = []

@@ -283,7 +283,12 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
 
     wrap = (_WRAPS.get(_get("wrapS", "useMetadata"), "repeat"), _WRAPS.get(_get("wrapT", "useMetadata"), "repeat"))
     cs = _get("sourceColorSpace", "auto")
-    return TextureRef(resolved=resolved, authored=authored, origin=origin, wrap=wrap, color_space=cs, identifier=identifier)
+    # the material's opacity comes from this texture's alpha: the morph's opacity will too
+    opacity = surface.GetInput("opacity")
+    opacity_sources = opacity.GetConnectedSources()[0] if opacity else []
+    from_alpha = any(src.source.GetPrim() == tex.GetPrim() and src.sourceName == "a" for src in opacity_sources)
+    return TextureRef(resolved=resolved, authored=authored, origin=origin, wrap=wrap, color_space=cs, identifier=identifier,
+                      opacity_from_alpha=from_alpha)
 
 
 def read_inputs(source: str, target: str, source_prim: str | None, target_prim: str | None,

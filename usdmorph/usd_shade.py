@@ -8,10 +8,14 @@ MaterialX (render context ``mtlx``)::
     ND_mix_color3.mix: time-sampled 0 at START, 1 at END
     ND_mix_color3 -> ND_UsdPreviewSurface_surfaceshader.diffuseColor -> outputs:mtlx:surface
 
+Where an input's opacity is its texture's alpha, the images and the mix are color4, and
+ND_convert_color4_color3 feeds diffuseColor and ND_extract_color4 (index 3) feeds opacity.
+
 Universal fallback (``outputs:surface``) for renderers without MaterialX::
 
     UsdPrimvarReader_float2 (st) -> UsdUVTexture (file time-sampled through K pre-blended
     keys, held between samples; sourceColorSpace "raw") -> UsdPreviewSurface.diffuseColor
+    (and outputs:a -> opacity where the opacity is the alpha)
 """
 
 from __future__ import annotations
@@ -37,6 +41,8 @@ class ShadingPlan:
     uv_primvar: str = "st"
     color_space: str = WORKING_SPACE  # MaterialX colorspace of the warped EXRs
     usd_color_space: str = "lin_rec709_scene"  # the same, as a USD ColorSpaceAPI name
+    channels: str = "RGB"  # the EXRs' layout: Y, YA, RGB or RGBA (straight colour)
+    opacity: bool = False  # the surface's opacity is the textures' alpha
 
 
 def fallback_key_times(start: float, end: float, count: int) -> list[tuple[float, float]]:
@@ -72,18 +78,21 @@ def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan)
     st.CreateInput("geomprop", Sdf.ValueTypeNames.String).Set(plan.uv_primvar)
     st_out = st.CreateOutput("out", Sdf.ValueTypeNames.Float2)
 
+    # colour and opacity together (color4) where the opacity is the textures' alpha; a one-channel
+    # file read as color3 repeats its channel into r, g and b (MaterialX's image node)
+    kind, vtype = ("color4", Sdf.ValueTypeNames.Color4f) if plan.opacity else ("color3", Sdf.ValueTypeNames.Color3f)
     images = {}
     for role, asset in (("source", plan.source_texture), ("target", plan.target_texture)):
-        image = _shader(stage, material_path.AppendChild(f"mtlx_{role}_image"), "ND_image_color3")
+        image = _shader(stage, material_path.AppendChild(f"mtlx_{role}_image"), f"ND_image_{kind}")
         file_input = image.CreateInput("file", Sdf.ValueTypeNames.Asset)
         file_input.Set(Sdf.AssetPath(asset))
         file_input.GetAttr().SetColorSpace(plan.color_space)
         image.CreateInput("texcoord", Sdf.ValueTypeNames.Float2).ConnectToSource(st_out)
-        images[role] = image.CreateOutput("out", Sdf.ValueTypeNames.Color3f)
+        images[role] = image.CreateOutput("out", vtype)
 
-    mix = _shader(stage, material_path.AppendChild("mtlx_mix"), "ND_mix_color3")
-    mix.CreateInput("bg", Sdf.ValueTypeNames.Color3f).ConnectToSource(images["source"])
-    mix.CreateInput("fg", Sdf.ValueTypeNames.Color3f).ConnectToSource(images["target"])
+    mix = _shader(stage, material_path.AppendChild("mtlx_mix"), f"ND_mix_{kind}")
+    mix.CreateInput("bg", vtype).ConnectToSource(images["source"])
+    mix.CreateInput("fg", vtype).ConnectToSource(images["target"])
     mix_input = mix.CreateInput("mix", Sdf.ValueTypeNames.Float)
     if plan.material_interface:
         weight = material.CreateInput(MIX_INPUT, Sdf.ValueTypeNames.Float)
@@ -93,10 +102,21 @@ def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan)
         weight_attr = mix_input.GetAttr()
     weight_attr.Set(0.0, Usd.TimeCode(plan.start))
     weight_attr.Set(1.0, Usd.TimeCode(plan.end))
-    mix_out = mix.CreateOutput("out", Sdf.ValueTypeNames.Color3f)
+    mix_out = mix.CreateOutput("out", vtype)
 
     surface = _shader(stage, material_path.AppendChild("mtlx_surface"), "ND_UsdPreviewSurface_surfaceshader")
-    surface.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(mix_out)
+    diffuse = surface.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f)
+    if plan.opacity:
+        rgb = _shader(stage, material_path.AppendChild("mtlx_rgb"), "ND_convert_color4_color3")
+        rgb.CreateInput("in", vtype).ConnectToSource(mix_out)
+        diffuse.ConnectToSource(rgb.CreateOutput("out", Sdf.ValueTypeNames.Color3f))
+        alpha = _shader(stage, material_path.AppendChild("mtlx_alpha"), "ND_extract_color4")
+        alpha.CreateInput("in", vtype).ConnectToSource(mix_out)
+        alpha.CreateInput("index", Sdf.ValueTypeNames.Int).Set(3)
+        surface.CreateInput("opacity", Sdf.ValueTypeNames.Float).ConnectToSource(
+            alpha.CreateOutput("out", Sdf.ValueTypeNames.Float))
+    else:
+        diffuse.ConnectToSource(mix_out)
     surface_out = surface.CreateOutput("out", Sdf.ValueTypeNames.Token)
     material.CreateSurfaceOutput("mtlx").ConnectToSource(surface_out)
 
@@ -117,6 +137,8 @@ def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan)
 
     preview = _shader(stage, material_path.AppendChild("preview_surface"), "UsdPreviewSurface")
     preview.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(rgb)
+    if plan.opacity:  # a one-channel file's a output is 1, a two-channel file's its second channel
+        preview.CreateInput("opacity", Sdf.ValueTypeNames.Float).ConnectToSource(tex.CreateOutput("a", Sdf.ValueTypeNames.Float))
     preview.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(0.6)
     material.CreateSurfaceOutput().ConnectToSource(preview.CreateOutput("surface", Sdf.ValueTypeNames.Token))
     return material
