@@ -230,3 +230,55 @@ def test_the_gutter_takes_the_colour_of_the_nearest_island_texel():
     took = np.array([lut[tuple(v)] for v in img.reshape(-1, 3)]).reshape(96, 80, 2)
     ours = np.hypot(took[..., 0] - y, took[..., 1] - x)
     assert np.abs(ours - dist).max() < 0.5  # 8SSEDT: nearest, up to ties and sub-texel slack
+
+
+def test_pixel_jacobians_and_supersamples_match_an_svd():
+    from usdmorph.warp import MAX_SUPERSAMPLES, SUPERSAMPLE_SLACK, pixel_jacobians
+
+    rng = np.random.default_rng(11)
+    shared = rng.random((500, 3, 2))
+    src = rng.random((500, 3, 2))
+    shared[0] = [[0.1, 0.1], [0.2, 0.2], [0.3, 0.3]]  # flat in the shared map
+    jac, subs = pixel_jacobians(shared, src, (256, 128), (512, 1024))
+
+    def px(tri, w, h):
+        return np.stack([tri[..., 0] * w - 0.5, (1 - tri[..., 1]) * h - 0.5], -1)
+
+    a, b = px(shared, 256, 128), px(src, 512, 1024)
+    ea = np.stack([a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]], -1)  # columns are edges
+    eb = np.stack([b[:, 1] - b[:, 0], b[:, 2] - b[:, 0]], -1)
+    ok = np.abs(np.linalg.det(ea)) > 1e-12
+    want = np.einsum("tij,tjk->tik", eb[ok], np.linalg.inv(ea[ok]))
+    np.testing.assert_allclose(jac[ok], want, rtol=1e-9, atol=1e-9)
+    assert not ok[0] and np.all(jac[0] == 0) and subs[0] == 1
+    sv = np.linalg.svd(want, compute_uv=False)[:, 0]
+    np.testing.assert_array_equal(subs[ok], np.clip(np.ceil(sv - SUPERSAMPLE_SLACK), 1, MAX_SUPERSAMPLES))
+
+
+def test_gutter_offsets_reach_an_exactly_nearest_known_texel():
+    """The dilation's feature transform is exact: its offsets land on known texels at the
+    Euclidean distance scipy's distance transform gives."""
+    from scipy import ndimage
+
+    from usdmorph.warp import _nearest_known
+
+    rng = np.random.default_rng(0)
+    for _ in range(25):
+        h, w = rng.integers(1, 70, 2)
+        known = rng.random((h, w)) < rng.choice([0.005, 0.05, 0.5])
+        known[rng.integers(h), rng.integers(w)] = True
+        off = _nearest_known(known)
+        ys, xs = np.mgrid[:h, :w]
+        assert known[ys + off[..., 0], xs + off[..., 1]].all()
+        np.testing.assert_allclose(np.hypot(off[..., 0], off[..., 1]), ndimage.distance_transform_edt(~known))
+
+
+def test_cross_fade_is_the_linear_blend():
+    from usdmorph.warp import cross_fade
+
+    rng = np.random.default_rng(2)
+    a, b = rng.random((2, 9, 7, 4), dtype=np.float32)
+    for w in (0.0, 0.3, 1.0):
+        np.testing.assert_allclose(cross_fade(a, b, w), (1 - w) * a + w * b, rtol=1e-6, atol=1e-7)
+    buf = np.empty_like(a)
+    assert cross_fade(a, b, 0.5, out=buf) is buf

@@ -26,7 +26,7 @@ from .verify import verify_staged
 from .shared_map import DEFAULT_UV_METHOD, UV_METHODS, build_shared_map
 from .packing import default_padding
 from .seams import find_seams
-from .warp import FILTERS, compute_coverage, set_threads, warp_texture
+from .warp import FILTERS, compute_coverage, cross_fade, set_threads, warp_texture
 
 log = logging.getLogger("usdmorph")
 
@@ -303,8 +303,9 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
                                    tiled=tiled, layout=layout,
                                    metadata={"software": tool, "usdmorph:inputTexture": os.path.basename(img.path),
                                              "oiio:ColorSpace": working_space})
+            blend = None
             for (_t, w), name in list(zip(keys, key_names))[1:-1]:
-                blend = (1.0 - w) * warped["source"] + w * warped["target"]  # thesis eq. 3.13
+                blend = cross_fade(warped["source"], warped["target"], w, out=blend)  # thesis eq. 3.13
                 image_io.write_exr(staging.texture_path(name), blend, half=half, compression=compression, tiled=tiled,
                                    layout=layout,
                                    metadata={"software": tool, "usdmorph:blendWeight": f"{w:.6g}",

@@ -41,6 +41,38 @@ def texel_centres(width: int, height: int) -> np.ndarray:
 BAND = 32  # rows per parallel band
 
 
+@numba.njit(cache=True, nogil=True)
+def _bin_bands(tri_px, height, pad):
+    """Triangles per band of rows, each band's list in increasing triangle index (CSR: band b's
+    triangles are ``order[start[b]:start[b + 1]]``), so a band visits only the triangles that
+    reach it, in the order a sequential pass would."""
+    n = tri_px.shape[0]
+    bands = (height + BAND - 1) // BAND
+    lo = np.empty(n, np.int64)
+    hi = np.empty(n, np.int64)
+    count = np.zeros(bands + 1, np.int64)
+    for k in range(n):
+        ymin = min(tri_px[k, 0, 1], tri_px[k, 1, 1], tri_px[k, 2, 1]) - pad
+        ymax = max(tri_px[k, 0, 1], tri_px[k, 1, 1], tri_px[k, 2, 1]) + pad
+        if not (ymax >= 0.0 and ymin <= height - 1.0):  # also drops NaN
+            lo[k] = 1
+            hi[k] = 0
+            continue
+        lo[k] = max(int(np.ceil(ymin)), 0) // BAND
+        hi[k] = min(int(np.floor(ymax)), height - 1) // BAND
+        for b in range(lo[k], hi[k] + 1):
+            count[b + 1] += 1
+    for b in range(bands):
+        count[b + 1] += count[b]
+    order = np.empty(count[bands], np.int64)
+    fill = count[:bands].copy()
+    for k in range(n):
+        for b in range(lo[k], hi[k] + 1):
+            order[fill[b]] = k
+            fill[b] += 1
+    return count, order
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def _triangle_in_band(tri_px, k, row0, row1, width, pad):
     """Corners of triangle k and its texel bounding box (grown by ``pad``) within rows
@@ -77,12 +109,13 @@ def _cover(tri_px, height, width, tri_id, bary):
     are split into bands run in parallel; each band visits the triangles in index order, so
     the result is the same as one sequential pass, whatever the thread count.
     """
-    n = tri_px.shape[0]
+    start, order = _bin_bands(tri_px, height, 1e-9)
     bands = (height + BAND - 1) // BAND
     for band in numba.prange(bands):
         row0 = band * BAND
         row1 = min(row0 + BAND, height) - 1
-        for k in range(n):
+        for j in range(start[band], start[band + 1]):
+            k = order[j]
             ok, x0, y0, x1, y1, x2, y2, area, xmin, xmax, ymin, ymax = _triangle_in_band(tri_px, k, row0, row1, width, 1e-9)
             if not ok:
                 continue
@@ -114,24 +147,25 @@ def _closest_on_segment(px, py, ax, ay, bx, by):
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _ring(tri_px, height, width, radius, tri_id, bary, dist2):
+def _ring(tri_px, height, width, radius, inside, tri_id, bary, dist2):
     """Gutter ring: uncovered texels within ``radius`` texels of a triangle take the
     barycentrics of the closest point on its boundary, so lookups that straddle an island's
     border read the border's colour rather than whatever lies outside the island. Banded and
     ordered like :func:`_cover`: the nearest triangle wins, ties go to the lower index."""
-    n = tri_px.shape[0]
     r2 = radius * radius
+    start, order = _bin_bands(tri_px, height, radius)
     bands = (height + BAND - 1) // BAND
     for band in numba.prange(bands):
         row0 = band * BAND
         row1 = min(row0 + BAND, height) - 1
-        for k in range(n):
+        for j in range(start[band], start[band + 1]):
+            k = order[j]
             ok, x0, y0, x1, y1, x2, y2, _area, xmin, xmax, ymin, ymax = _triangle_in_band(tri_px, k, row0, row1, width, radius)
             if not ok:
                 continue
             for y in range(ymin, ymax + 1):
                 for x in range(xmin, xmax + 1):
-                    if tri_id[y, x] >= 0 and dist2[y, x] == 0.0:
+                    if inside[y, x]:
                         continue
                     d01, u01 = _closest_on_segment(x, y, x0, y0, x1, y1)
                     d12, u12 = _closest_on_segment(x, y, x1, y1, x2, y2)
@@ -173,8 +207,8 @@ def rasterize(tri_st: np.ndarray, width: int, height: int, ring: float = 2.0):
     _cover(tri_px, height, width, tri_id, bary)
     inside = tri_id >= 0
     if ring > 0:
-        dist2 = np.where(inside, np.float32(0.0), np.float32(np.inf)).astype(np.float32)
-        _ring(tri_px, height, width, float(ring), tri_id, bary, dist2)
+        dist2 = np.full((height, width), np.inf, dtype=np.float32)  # squared distance of ring texels
+        _ring(tri_px, height, width, float(ring), inside, tri_id, bary, dist2)
     return tri_id, bary, inside
 
 
@@ -182,12 +216,13 @@ def rasterize(tri_st: np.ndarray, width: int, height: int, ring: float = 2.0):
 def _count(tri_px, height, width, count):
     """How many triangles cover each texel centre strictly inside them (a centre on a shared
     edge belongs to neither, so neighbours never count twice). Banded like :func:`_cover`."""
-    n = tri_px.shape[0]
+    start, order = _bin_bands(tri_px, height, 0.0)
     bands = (height + BAND - 1) // BAND
     for band in numba.prange(bands):
         row0 = band * BAND
         row1 = min(row0 + BAND, height) - 1
-        for k in range(n):
+        for j in range(start[band], start[band + 1]):
+            k = order[j]
             ok, x0, y0, x1, y1, x2, y2, area, xmin, xmax, ymin, ymax = _triangle_in_band(tri_px, k, row0, row1, width, 0.0)
             if not ok:
                 continue

@@ -212,6 +212,42 @@ def _bilinear_into(texture, px, py, wrap_s, wrap_t, out, y, x):
         out[y, x, c] = top + ay * (bot - top)
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _bicubic_into(texture, px, py, out, y, x):
+    """Catmull-Rom at continuous pixel (px, py) into out[y, x], clamped at 0, when all 4 x 4
+    taps lie inside the texture (returns False otherwise): the weights as cubic polynomials of
+    the fraction, which sum to 1 by construction."""
+    th, tw, ch = texture.shape
+    fx = np.floor(px)
+    fy = np.floor(py)
+    x0 = int(fx) - 1
+    y0 = int(fy) - 1
+    if x0 < 0 or y0 < 0 or x0 + 4 > tw or y0 + 4 > th:
+        return False
+    u = px - fx
+    v = py - fy
+    u2, v2 = u * u, v * v
+    u3, v3 = u2 * u, v2 * v
+    a0 = 0.5 * (-u3 + 2.0 * u2 - u)
+    a1 = 0.5 * (3.0 * u3 - 5.0 * u2 + 2.0)
+    a2 = 0.5 * (-3.0 * u3 + 4.0 * u2 + u)
+    a3 = 0.5 * (u3 - u2)
+    b0 = 0.5 * (-v3 + 2.0 * v2 - v)
+    b1 = 0.5 * (3.0 * v3 - 5.0 * v2 + 2.0)
+    b2 = 0.5 * (-3.0 * v3 + 4.0 * v2 + v)
+    b3 = 0.5 * (v3 - v2)
+    for c in range(ch):
+        r0 = a0 * texture[y0, x0, c] + a1 * texture[y0, x0 + 1, c] + a2 * texture[y0, x0 + 2, c] + a3 * texture[y0, x0 + 3, c]
+        r1 = (a0 * texture[y0 + 1, x0, c] + a1 * texture[y0 + 1, x0 + 1, c] + a2 * texture[y0 + 1, x0 + 2, c]
+              + a3 * texture[y0 + 1, x0 + 3, c])
+        r2 = (a0 * texture[y0 + 2, x0, c] + a1 * texture[y0 + 2, x0 + 1, c] + a2 * texture[y0 + 2, x0 + 2, c]
+              + a3 * texture[y0 + 2, x0 + 3, c])
+        r3 = (a0 * texture[y0 + 3, x0, c] + a1 * texture[y0 + 3, x0 + 1, c] + a2 * texture[y0 + 3, x0 + 2, c]
+              + a3 * texture[y0 + 3, x0 + 3, c])
+        out[y, x, c] = max(b0 * r0 + b1 * r1 + b2 * r2 + b3 * r3, 0.0)
+    return True
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _sample(tri_id, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, radius, out):
     """Per output texel: the same barycentric point of the input triangle (thesis eq. 3.11),
@@ -238,10 +274,12 @@ def _sample(tri_id, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, 
             if n <= 1 and kind == 1:
                 _bilinear_into(texture, px, py, wrap_s, wrap_t, out, y, x)
                 continue
+            if n <= 1 and kind == 2 and _bicubic_into(texture, px, py, out, y, x):
+                continue
             if n <= 1:
                 _lookup(texture, px, py, kind, radius, wrap_s, wrap_t, acc, wx, wy)
-                for cc in range(ch):
-                    out[y, x, cc] = acc[cc]
+                for cc in range(ch):  # negative lobes of the sharp filters must not make negative light
+                    out[y, x, cc] = max(acc[cc], 0.0) if kind >= 2 else acc[cc]
                 continue
             a, b, c2, d = jac[k, 0, 0], jac[k, 0, 1], jac[k, 1, 0], jac[k, 1, 1]
             for j in range(n):
@@ -251,29 +289,53 @@ def _sample(tri_id, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, 
                     _lookup(texture, px + a * ox + b * oy, py + c2 * ox + d * oy, kind, radius, wrap_s, wrap_t, acc, wx, wy)
             inv = 1.0 / (n * n)
             for cc in range(ch):
-                out[y, x, cc] = acc[cc] * inv
+                out[y, x, cc] = max(acc[cc] * inv, 0.0) if kind >= 2 else acc[cc] * inv
 
 
-def supersamples(jac: np.ndarray, limit: int = MAX_SUPERSAMPLES) -> np.ndarray:
-    """(t,) int32 sub-samples per axis: the Jacobian's larger singular value (input texels one
-    output texel spans) rounded up (after ``SUPERSAMPLE_SLACK``), 1 where it does not shrink,
-    at most ``limit``."""
-    a, b, c, d = jac[:, 0, 0], jac[:, 0, 1], jac[:, 1, 0], jac[:, 1, 1]
-    e = 0.5 * (a * a + b * b + c * c + d * d)  # the larger singular value, in closed form
-    sv = np.sqrt(e + np.sqrt(np.maximum(e * e - (a * d - b * c) ** 2, 0.0)))
-    # a stretch within a quarter texel of a whole number needs no more sub-samples than it: a map
-    # at equal resolution rounds to 1.0001, and 2 x 2 sub-samples there would only blur
-    return np.clip(np.ceil(sv - SUPERSAMPLE_SLACK), 1, limit).astype(np.int32)
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _jacobians(shared_tri_st, input_tri_st, out_w, out_h, in_w, in_h, limit, slack, jac, subs):
+    """Per triangle, d in_px / d out_px (zero where the shared triangle is flat) and the
+    sub-samples per axis: its larger singular value less ``slack``, rounded up, in [1, limit]."""
+    for k in numba.prange(shared_tri_st.shape[0]):
+        # edge vectors in pixels (y down in both images: the flips cancel in the product)
+        a00 = (shared_tri_st[k, 1, 0] - shared_tri_st[k, 0, 0]) * out_w
+        a10 = -(shared_tri_st[k, 1, 1] - shared_tri_st[k, 0, 1]) * out_h
+        a01 = (shared_tri_st[k, 2, 0] - shared_tri_st[k, 0, 0]) * out_w
+        a11 = -(shared_tri_st[k, 2, 1] - shared_tri_st[k, 0, 1]) * out_h
+        b00 = (input_tri_st[k, 1, 0] - input_tri_st[k, 0, 0]) * in_w
+        b10 = -(input_tri_st[k, 1, 1] - input_tri_st[k, 0, 1]) * in_h
+        b01 = (input_tri_st[k, 2, 0] - input_tri_st[k, 0, 0]) * in_w
+        b11 = -(input_tri_st[k, 2, 1] - input_tri_st[k, 0, 1]) * in_h
+        det = a00 * a11 - a01 * a10
+        if abs(det) <= 1e-12:
+            jac[k, 0, 0] = jac[k, 0, 1] = jac[k, 1, 0] = jac[k, 1, 1] = 0.0
+            subs[k] = 1
+            continue
+        i00, i01, i10, i11 = a11 / det, -a01 / det, -a10 / det, a00 / det
+        a = b00 * i00 + b01 * i10
+        b = b00 * i01 + b01 * i11
+        c = b10 * i00 + b11 * i10
+        d = b10 * i01 + b11 * i11
+        jac[k, 0, 0], jac[k, 0, 1], jac[k, 1, 0], jac[k, 1, 1] = a, b, c, d
+        e = 0.5 * (a * a + b * b + c * c + d * d)  # the larger singular value, in closed form
+        sv = np.sqrt(e + np.sqrt(max(e * e - (a * d - b * c) ** 2, 0.0)))
+        subs[k] = min(max(int(np.ceil(sv - slack)), 1), limit)
 
 
 def pixel_jacobians(shared_tri_st: np.ndarray, input_tri_st: np.ndarray, out_size: tuple[int, int],
-                    in_size: tuple[int, int]) -> np.ndarray:
-    """(t, 2, 2) per triangle: input-texture pixels per output pixel (d in_px / d out_px);
-    zero for triangles of no area in the shared map."""
-    a = uv_to_pixel(shared_tri_st.reshape(-1, 2), *out_size).reshape(-1, 3, 2)
-    b = uv_to_pixel(input_tri_st.reshape(-1, 2), *in_size).reshape(-1, 3, 2)
-    inv, _ok = inverse_2x2(edge_matrix(a), tol=1e-12)  # zero where the shared triangle is flat
-    return np.ascontiguousarray(np.einsum("tij,tjk->tik", edge_matrix(b), inv))
+                    in_size: tuple[int, int], limit: int = MAX_SUPERSAMPLES) -> tuple[np.ndarray, np.ndarray]:
+    """Per triangle: (t, 2, 2) input-texture pixels per output pixel (d in_px / d out_px; zero
+    for triangles of no area in the shared map), and (t,) int32 sub-samples per axis: the
+    Jacobian's larger singular value (input texels one output texel spans) rounded up after
+    ``SUPERSAMPLE_SLACK`` (a map at equal resolution rounds to 1.0001, and 2 x 2 sub-samples
+    there would only blur), 1 where it does not shrink, at most ``limit``."""
+    n = len(shared_tri_st)
+    jac = np.empty((n, 2, 2))
+    subs = np.empty(n, dtype=np.int32)
+    _jacobians(np.ascontiguousarray(shared_tri_st, dtype=np.float64), np.ascontiguousarray(input_tri_st, dtype=np.float64),
+               float(out_size[0]), float(out_size[1]), float(in_size[0]), float(in_size[1]), int(limit),
+               SUPERSAMPLE_SLACK, jac, subs)
+    return jac, subs
 
 
 def warp_texture(
@@ -301,69 +363,90 @@ def warp_texture(
     src = np.ascontiguousarray(input_tri_st, dtype=np.float64)
     supersample = supersample and filter != "nearest"  # the thesis's copy stays a plain copy
     if coverage.tri_st is not None and supersample:
-        jac = pixel_jacobians(coverage.tri_st, src, (w, h), (tex.shape[1], tex.shape[0]))
-        subs = supersamples(jac)
+        jac, subs = pixel_jacobians(coverage.tri_st, src, (w, h), (tex.shape[1], tex.shape[0]))
     else:
         jac = np.zeros((len(src), 2, 2))
         subs = np.ones(len(src), dtype=np.int32)
     kind, radius = _KERNEL[filter]
-    hit = coverage.tri_id >= 0
-    if not hit.any():  # no triangle covers a texel: nothing to sample or fill from
-        return np.zeros((h, w, tex.shape[2]), dtype=np.float32)
+    offsets = coverage.gutter_offsets
+    if offsets is None:  # every texel has a triangle, or none has
+        hit = coverage.tri_id >= 0
+        if not hit.any():  # nothing to sample or fill from
+            return np.zeros((h, w, tex.shape[2]), dtype=np.float32)
+        if not hit.all():  # a Coverage made without its offsets
+            offsets = _nearest_known(hit)
     out = np.empty((h, w, tex.shape[2]), dtype=np.float32)  # every texel is sampled or filled
     _sample(coverage.tri_id, coverage.bary, src, jac, subs, tex, _WRAP_CODE[wrap[0]], _WRAP_CODE[wrap[1]],
             kind, radius, out)
-    if filter in ("bicubic", "lanczos3"):
-        np.maximum(out, 0.0, out=out)  # negative lobes must not make negative light
-    if not hit.all():
-        if coverage.gutter_offsets is not None:
-            _dilate(out, coverage.gutter_offsets)
-        else:
-            dilate_gutter(out, hit)
+    if offsets is not None:
+        _dilate(out, offsets)
     return out
 
 
-@numba.njit(cache=True, nogil=True)
+_COLUMN_BLOCK = 16  # columns per parallel task in the column pass (row-contiguous reads)
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
 def _nearest_known(known):
-    """(h, w, 2) int32 offsets (dy, dx) from every texel to a nearest known texel: 8SSEDT, two
-    sweeps of the image propagating offset vectors (near-exact Euclidean, O(texels))."""
+    """(h, w, 2) int32 offsets (dy, dx) from every texel to a nearest known texel: the exact
+    Euclidean feature transform of Felzenszwalb and Huttenlocher (2012), separable, so both
+    passes run in parallel: the nearest known row in every column, then per row the lower
+    envelope of the parabolas (x - u)² + dy(u)². Ties go to the lower row, then the lower
+    column, whatever the thread count. Needs at least one known texel."""
     h, w = known.shape
-    big = 1 << 14
-    off = np.empty((h, w, 2), dtype=np.int32)
-    for y in range(h):
+    near_row = np.empty((h, w), np.int32)  # nearest known row in the column, -1 if none
+    blocks = (w + _COLUMN_BLOCK - 1) // _COLUMN_BLOCK
+    for blk in numba.prange(blocks):
+        x0 = blk * _COLUMN_BLOCK
+        x1 = min(x0 + _COLUMN_BLOCK, w)
+        last = np.full(x1 - x0, -1, np.int64)
+        for y in range(h):  # downwards: the nearest known row above
+            for x in range(x0, x1):
+                if known[y, x]:
+                    last[x - x0] = y
+                near_row[y, x] = last[x - x0]
+        nxt = np.full(x1 - x0, -1, np.int64)
+        for y in range(h - 1, -1, -1):  # upwards: keep the row below where it is strictly nearer
+            for x in range(x0, x1):
+                if known[y, x]:
+                    nxt[x - x0] = y
+                below = nxt[x - x0]
+                above = near_row[y, x]
+                if below >= 0 and (above < 0 or below - y < y - above):
+                    near_row[y, x] = below
+    off = np.empty((h, w, 2), np.int32)
+    for y in numba.prange(h):
+        f = np.empty(w)
+        v = np.empty(w, np.int64)
+        z = np.empty(w + 1)
+        for u in range(w):
+            r = near_row[y, u]
+            f[u] = np.inf if r < 0 else float((r - y) * (r - y))
+        k = -1
+        for q in range(w):
+            if f[q] == np.inf:
+                continue
+            if k < 0:
+                k = 0
+                v[0] = q
+                z[0] = -np.inf
+                z[1] = np.inf
+                continue
+            sq = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k])
+            while sq <= z[k]:
+                k -= 1
+                sq = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k])
+            k += 1
+            v[k] = q
+            z[k] = sq
+            z[k + 1] = np.inf
+        j = 0
         for x in range(w):
-            if known[y, x]:
-                off[y, x, 0] = 0
-                off[y, x, 1] = 0
-            else:
-                off[y, x, 0] = big
-                off[y, x, 1] = big
-
-    def better(y, x, ny, nx):
-        if ny < 0 or ny >= h or nx < 0 or nx >= w:
-            return
-        dy = off[ny, nx, 0] + (ny - y)
-        dx = off[ny, nx, 1] + (nx - x)
-        if dy * dy + dx * dx < off[y, x, 0] * off[y, x, 0] + off[y, x, 1] * off[y, x, 1]:
-            off[y, x, 0] = dy
-            off[y, x, 1] = dx
-
-    for y in range(h):  # downwards: from above, then from the left, then from the right
-        for x in range(w):
-            better(y, x, y - 1, x)
-            better(y, x, y - 1, x - 1)
-            better(y, x, y - 1, x + 1)
-            better(y, x, y, x - 1)
-        for x in range(w - 1, -1, -1):
-            better(y, x, y, x + 1)
-    for y in range(h - 1, -1, -1):  # upwards: from below, then from the right, then the left
-        for x in range(w - 1, -1, -1):
-            better(y, x, y + 1, x)
-            better(y, x, y + 1, x - 1)
-            better(y, x, y + 1, x + 1)
-            better(y, x, y, x + 1)
-        for x in range(w):
-            better(y, x, y, x - 1)
+            while z[j + 1] < x:
+                j += 1
+            u = v[j]
+            off[y, x, 0] = near_row[y, u] - y
+            off[y, x, 1] = u - x
     return off
 
 
@@ -384,3 +467,21 @@ def dilate_gutter(img: np.ndarray, known: np.ndarray) -> None:
     of a nearest known texel: each island's colours run out to halfway to the next island, so
     MIP levels averaging an island's border see that island, not its neighbours."""
     _dilate(img, _nearest_known(np.ascontiguousarray(known)))
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _cross_fade(a, b, w, out):
+    h = a.shape[0]
+    for y in numba.prange(h):
+        for x in range(a.shape[1]):
+            for c in range(a.shape[2]):
+                out[y, x, c] = (1.0 - w) * a[y, x, c] + w * b[y, x, c]
+
+
+def cross_fade(a: np.ndarray, b: np.ndarray, weight: float, out: np.ndarray | None = None) -> np.ndarray:
+    """(1 - w) a + w b of two warped textures (h, w, c) float32 (thesis eq. 3.13), in parallel,
+    into ``out`` when given (the fallback's pre-blended keys reuse one buffer)."""
+    if out is None:
+        out = np.empty_like(a)
+    _cross_fade(np.ascontiguousarray(a), np.ascontiguousarray(b), float(weight), out)
+    return out
