@@ -19,6 +19,7 @@ inside the islands). Peers:
   - OpenImageIO ImageBufAlgo.st_warp (lanczos3, bilinear) and cv2.remap (linear, cubic) over a
     per-texel lookup map they are given for free (usdmorph makes its own in the raster step,
     counted in its time)
+--interleaved RUNS: sampling alone against cv2.remap, runs interleaved, medians.
 Time is the best of --repeat runs (slow peers: one run); Mtexel/s is output texels over the
 whole time (usdmorph: raster + sample); peak MB is the largest rise of the process's resident
 memory while the method runs, sampled every 2 ms (it sees numba's, OpenCV's and OpenImageIO's
@@ -205,6 +206,63 @@ def bench(size: int, cells: int, repeat: int, blender: str | None, skimage: bool
     return row
 
 
+def interleaved(size: int, cells: int, runs: int) -> dict:
+    """Sampling alone against cv2.remap over a given map, the runs interleaved (medians), so
+    the machine's noise hits both alike; then the kernels with preallocated outputs and with
+    one thread each."""
+    import cv2
+    import numba
+
+    from usdmorph import warp as W
+
+    _p, counts, _i, xy = uv_cases.grid(cells, cells)
+    tris = triangulate(counts)
+    src = (xy * 0.9 + 0.05)[tris.corners]
+    a = np.radians(33.0)
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    shared = ((xy - 0.5) @ rot.T * 0.6 + 0.5)[tris.corners]
+    in_size = int(round(size * 0.6 / 0.9))
+    tex = sharp_pattern(texel_centres(in_size, in_size), 100.0 * in_size / 2048).astype(np.float32)
+    cov = compute_coverage(shared, (size, size))
+    st = np.einsum("hwk,hwkc->hwc", cov.bary, src[np.maximum(cov.tri_id, 0)])
+    px = uv_to_pixel(st.reshape(-1, 2), in_size, in_size).reshape(size, size, 2).astype(np.float32)
+    mx, my = np.ascontiguousarray(px[..., 0]), np.ascontiguousarray(px[..., 1])
+    cases = {
+        "usdmorph_bilinear": lambda: warp_texture(tex, cov, src, filter="bilinear"),
+        "cv2_linear": lambda: cv2.remap(tex, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT),
+        "usdmorph_bicubic": lambda: warp_texture(tex, cov, src, filter="bicubic"),
+        "cv2_cubic": lambda: cv2.remap(tex, mx, my, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT),
+    }
+    times = {k: [] for k in cases}
+    for _ in range(runs):
+        for k, fn in cases.items():
+            t0 = time.perf_counter()
+            fn()
+            times[k].append(time.perf_counter() - t0)
+    t = {k: np.array(v) for k, v in times.items()}
+    row = {"size": size, "triangles": int(len(tris.corners)), "runs": runs,
+           **{f"{k}_median_s": round(float(np.median(v)), 3) for k, v in t.items()},
+           "bilinear / cv2 linear (median of ratios)": round(float(np.median(t["usdmorph_bilinear"] / t["cv2_linear"])), 2),
+           "bicubic / cv2 cubic (median of ratios)": round(float(np.median(t["usdmorph_bicubic"] / t["cv2_cubic"])), 2)}
+    jac, subs = W.pixel_jacobians(cov.tri_st, src, (size, size), (in_size, in_size))
+    out = np.empty((size, size, 3), np.float32)
+
+    def median(fn):
+        return round(float(np.median([(lambda t0: (fn(), time.perf_counter() - t0)[1])(time.perf_counter())
+                                      for _ in range(runs)])), 3)
+
+    for threads in (numba.config.NUMBA_NUM_THREADS, 1):
+        numba.set_num_threads(threads)
+        cv2.setNumThreads(threads)
+        row[f"kernel_bilinear_preallocated_{threads}t_s"] = median(
+            lambda: W._sample(cov.tri_id, cov.bary, src, jac, subs, tex, 0, 0, 1, 1, out))
+        row[f"cv2_linear_preallocated_{threads}t_s"] = median(
+            lambda: cv2.remap(tex, mx, my, cv2.INTER_LINEAR, dst=out, borderMode=cv2.BORDER_REFLECT))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    cv2.setNumThreads(-1)
+    return row
+
+
 METHODS = [  # (key, what to call it in the tables)
     ("bicubic", "**usdmorph bicubic** (default)"), ("lanczos3", "usdmorph lanczos3"), ("bilinear", "usdmorph bilinear"),
     ("nearest", "usdmorph nearest (the thesis)"), ("blender_bake", "Blender 4.2 Cycles bake (CPU, 1 sample)"),
@@ -245,6 +303,8 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--blender-python", metavar="PATH", help="a Python with bpy 4.2 (Blender's bake as a peer)")
     ap.add_argument("--skimage", action="store_true", help="scikit-image's piecewise affine warp too (very slow)")
+    ap.add_argument("--interleaved", type=int, metavar="RUNS",
+                    help="only sampling against cv2.remap, RUNS interleaved runs at the largest size and cell count")
     ap.add_argument("--table", metavar="RUN.jsonl", help="print the markdown tables of a saved run and stop")
     args = ap.parse_args()
     if args.table:
@@ -254,6 +314,9 @@ def main() -> int:
     warm = compute_coverage(np.array([[[0.1, 0.1], [0.9, 0.1], [0.5, 0.9]]]), (32, 32))
     for f in ("bicubic", "lanczos3", "bilinear", "nearest"):
         warp_texture(np.ones((16, 16, 3), np.float32), warm, np.array([[[0.1, 0.1], [0.9, 0.1], [0.5, 0.9]]]), filter=f)
+    if args.interleaved:
+        print(json.dumps(interleaved(max(args.sizes), max(args.cells), args.interleaved)))
+        return 0
     for size in args.sizes:
         for cells in args.cells:
             print(json.dumps(bench(size, cells, args.repeat, args.blender_python, args.skimage)), flush=True)
