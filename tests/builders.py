@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from pxr import Sdf, Usd, UsdGeom, UsdShade, Vt
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, Vt
 
 from usdmorph import image_io
 
@@ -72,6 +72,7 @@ def write_mesh_layer(
     extra_meshes: tuple[str, ...] = (),
     uv_name: str = "st",
     opacity: bool = False,
+    inputs: dict | None = None,
 ) -> str:
     """Write a layer with one textured mesh (and optionally more, untextured); ``opacity``: the
     surface's opacity is the texture's alpha."""
@@ -112,6 +113,24 @@ def write_mesh_layer(
         surf.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3))
         if opacity:
             surf.CreateInput("opacity", Sdf.ValueTypeNames.Float).ConnectToSource(tex.CreateOutput("a", Sdf.ValueTypeNames.Float))
+        # other inputs: name -> a value, or (texture file, output[, scale, bias])
+        for name, spec in (inputs or {}).items():
+            colour = name.endswith("Color")
+            vtype = Sdf.ValueTypeNames.Color3f if colour else Sdf.ValueTypeNames.Float
+            if not isinstance(spec, tuple) or not isinstance(spec[0], str):
+                surf.CreateInput(name, vtype).Set(Gf.Vec3f(*spec) if colour else float(spec))
+                continue
+            file, output, *sb = spec
+            t = UsdShade.Shader.Define(stage, f"/{root}/Looks/M/{name}_tex")
+            t.CreateIdAttr("UsdUVTexture")
+            t.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(
+                Sdf.AssetPath("./" + os.path.relpath(file, os.path.dirname(os.path.abspath(path)))))
+            t.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(reader.GetOutput("result"))
+            if sb:
+                t.CreateInput("scale", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(*sb[0]))
+                t.CreateInput("bias", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(*sb[1]))
+            out_type = Sdf.ValueTypeNames.Float3 if output == "rgb" else Sdf.ValueTypeNames.Float
+            surf.CreateInput(name, vtype).ConnectToSource(t.CreateOutput(output, out_type))
         mat.CreateSurfaceOutput().ConnectToSource(surf.CreateOutput("surface", Sdf.ValueTypeNames.Token))
         UsdShade.MaterialBindingAPI.Apply(m.GetPrim()).Bind(mat)
     stage.GetRootLayer().Save()

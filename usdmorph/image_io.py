@@ -110,17 +110,19 @@ def _library_stderr():
             lines.extend(ln for ln in tmp.read(65536).decode("utf-8", "replace").splitlines() if ln.strip())
 
 
-def read_texture(path: str, origin: str = "", color_space: str = "auto") -> Image:
+def read_texture(path: str, origin: str = "", color_space: str = "auto", data: bool = False) -> Image:
+    """See ``_read_texture``; ``data``: values as stored (no colour decoding, alpha not
+    multiplied in), for roughness, metallic and the other data inputs."""
     with _library_stderr() as printed:
         try:
-            return _read_texture(path, origin, color_space)
+            return _read_texture(path, origin, "raw" if data else color_space, data)
         except UsdMorphError as exc:
             if printed and "libpng" not in exc.message:
                 exc.args = (exc.message.rstrip(".") + f" ({library_text(printed[-1], 120)}).",)
             raise
 
 
-def _read_texture(path: str, origin: str = "", color_space: str = "auto") -> Image:
+def _read_texture(path: str, origin: str = "", color_space: str = "auto", data: bool = False) -> Image:
     """Decode a whole texture to (h, w, 3) float32 scene-linear.
 
     ``color_space``: "auto" (8- and 16-bit integer images are sRGB, float images linear),
@@ -184,11 +186,13 @@ def _read_texture(path: str, origin: str = "", color_space: str = "auto") -> Ima
         premultiplied = False
     if mode == "srgb":
         colour = srgb_to_linear(colour)
-    if alpha:
-        data = np.concatenate([colour, a], axis=2) if premultiplied else channels.premultiply(colour, a)
+    if data:  # as stored
+        values = pixels
+    elif alpha:
+        values = np.concatenate([colour, a], axis=2) if premultiplied else channels.premultiply(colour, a)
     else:
-        data = colour
-    return Image(path=path, pixels=np.ascontiguousarray(data, dtype=np.float32), source_format=f"{fmt} {spec.format}",
+        values = colour
+    return Image(path=path, pixels=np.ascontiguousarray(values, dtype=np.float32), source_format=f"{fmt} {spec.format}",
                  source_color_space="sRGB" if mode == "srgb" else "linear", channels=layout,
                  metadata={"bits": int(spec.format.size()) * 8})
 

@@ -52,6 +52,40 @@ class TextureRef:
         return self.identifier or self.resolved
 
 
+#: UsdPreviewSurface inputs morphed besides diffuseColor: name -> (kind, MaterialX type, the
+#: spec's default). "colour" inputs are colour-managed like diffuseColor; "data" never are.
+#: normal and displacement are not among them yet (a normal map needs its tangent frame turned
+#: with the shared map: issue 6).
+SURFACE_INPUTS = {
+    "emissiveColor": ("colour", "color3", (0.0, 0.0, 0.0)),
+    "specularColor": ("colour", "color3", (0.0, 0.0, 0.0)),
+    "metallic": ("data", "float", 0.0),
+    "roughness": ("data", "float", 0.5),
+    "clearcoat": ("data", "float", 0.0),
+    "clearcoatRoughness": ("data", "float", 0.01),
+    "opacity": ("data", "float", 1.0),
+    "occlusion": ("data", "float", 1.0),
+    "ior": ("data", "float", 1.5),
+}
+
+
+@dataclass(frozen=True)
+class MaterialInput:
+    """One UsdPreviewSurface input besides diffuseColor, as one input mesh's material has it.
+
+    ``texture`` when a UsdUVTexture feeds it (its ``output``: rgb, r, g, b or a; ``scale`` and
+    ``bias`` as authored, applied after decoding), else ``value``, the authored constant (a
+    float, or an (r, g, b) tuple) or UsdPreviewSurface's default.
+    """
+
+    name: str
+    texture: TextureRef | None = None
+    output: str = "rgb"
+    scale: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    bias: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    value: float | tuple[float, float, float] | None = None
+
+
 @dataclass(frozen=True)
 class MeshData:
     """One input mesh, read at one time code, in its own local space.
@@ -73,6 +107,7 @@ class MeshData:
     meters_per_unit: float
     time: str = "default"
     conversion: str = ""
+    material: tuple[MaterialInput, ...] = ()  # the surface's other inputs that are authored
 
 
 @dataclass(frozen=True)

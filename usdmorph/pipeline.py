@@ -20,7 +20,8 @@ from .mesh import triangulate
 from .isolate import DEFAULT_TIMEOUT_S, run_isolated
 from .model import Image, MeshData, SharedUV
 from .pictures import draw_uv_layout, side_by_side
-from .usd_shade import ShadingPlan, fallback_key_times
+from .material import morph_channels
+from .usd_shade import InputShading, ShadingPlan, fallback_key_times
 from .usd_write import StagePlan, write_stage
 from .verify import verify_staged
 from .shared_map import DEFAULT_UV_METHOD, UV_METHODS, build_shared_map
@@ -284,6 +285,10 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
             # premultiplied in, straight out (usdmorph.channels)
             premultiplied = warp_texture(img.pixels, coverage, mesh.uv.corners()[tris.corners], wrap=mesh.texture.wrap, filter=filter)
             warped[role] = channels.unpremultiply(premultiplied, layout)
+    extra = []  # the material's other inputs
+    if src.material or tgt.material:
+        with timer.step("warp_inputs", "warping the material's other inputs"):
+            extra = morph_channels(src, tgt, coverage, tris.corners, filter, working_space)
 
     out_abs = os.path.abspath(output)
     out_dir = os.path.dirname(out_abs)
@@ -292,6 +297,9 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     # the first and last keys are the warped textures themselves: only the inner ones are blended
     key_names = [names["source"]] + [f"blend_{k:02d}.exr" for k in range(1, len(keys) - 1)] + [names["target"]]
     texture_files = [*names.values(), *key_names[1:-1]]
+    # every textured input: both ends (a constant end as an image, for the fallback) and the keys
+    input_files = {ch.name: [f"{ch.name}_{k:02d}.exr" for k in range(len(keys))] for ch in extra if ch.textured}
+    texture_files += [n for files in input_files.values() for n in files]
     bytes_per = (2 if half else 4) * (4 / 3 if tiled else 1)  # a MIP pyramid adds a third
     commit.check_free_space(output, int(len(texture_files) * size * size * len(layout) * bytes_per)
                             + 64 * (len(src.points) + len(src.face_indices)) + (1 << 20))
@@ -310,9 +318,25 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
                                    layout=layout,
                                    metadata={"software": tool, "usdmorph:blendWeight": f"{w:.6g}",
                                              "oiio:ColorSpace": working_space})
+            for ch in extra:
+                if not ch.textured:
+                    continue
+                ends = [ch.end_image(i, (size, size)) for i in (0, 1)]
+                input_layout = "Y" if ch.mx_type == "float" else "RGB"
+                space = working_space if ch.kind == "colour" else "raw"
+                buf = None
+                for k, ((_t, w), name) in enumerate(zip(keys, input_files[ch.name])):
+                    img = ends[0] if k == 0 else ends[1] if k == len(keys) - 1 else cross_fade(ends[0], ends[1], w, out=buf)
+                    if 0 < k < len(keys) - 1:
+                        buf = img
+                    image_io.write_exr(staging.texture_path(name), img, half=half, compression=compression, tiled=tiled,
+                                       layout=input_layout,
+                                       metadata={"software": tool, "usdmorph:input": ch.name, "usdmorph:blendWeight": f"{w:.6g}",
+                                                 "oiio:ColorSpace": space})
             folder = staging.seal_textures()
             plan = _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
-                               uv_method, uv_blend, uv_primvar, material_interface, working_space, layout, opacity)
+                               uv_method, uv_blend, uv_primvar, material_interface, working_space, layout, opacity,
+                               extra, input_files)
             write_stage(staging.stage_path, plan)
         with timer.step("verify", "verifying the written files in a fresh process"):
             staged = [os.path.join(staging.texture_dir, n) for n in texture_files]
@@ -325,7 +349,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     written = [os.path.join(out_dir, folder[2:], n) for n in texture_files]
     if debug_images:
         with timer.step("debug_images", f"writing pictures to {debug_images}"):
-            write_debug_images(debug_images, src, tgt, src_img, tgt_img, shared, tris, warped)
+            write_debug_images(debug_images, src, tgt, src_img, tgt_img, shared, tris, warped, extra=extra)
 
     result_report = {
         "usdmorph": __version__,
@@ -354,6 +378,9 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
         "filter": filter,
         "exr": {"half": half, "compression": compression, "tiled_mipmapped": tiled, "color_space": working_space,
                 "channels": layout, "opacity_from_alpha": opacity},
+        "material_inputs": {ch.name: {"source": ch.sources[0], "target": ch.sources[1],
+                                      "files": [os.path.join(out_dir, folder[2:], n) for n in input_files.get(ch.name, [])]}
+                            for ch in extra},
         "frames": [start, end],
         "fps": fps,
         "triangles": int(len(tris.corners)),
@@ -366,7 +393,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
 
 def _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
                 uv_method, uv_blend, uv_primvar, material_interface, working_space="lin_rec709", layout="RGB",
-                opacity=False) -> StagePlan:
+                opacity=False, inputs=(), input_files=None) -> StagePlan:
     """Everything the output stage holds; texture paths are relative to the output layer."""
     out_dir = os.path.dirname(os.path.abspath(output))
 
@@ -396,6 +423,13 @@ def _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start,
         start=start, end=end, material_interface=material_interface, uv_primvar=uv_primvar,
         color_space=image_io.WORKING_SPACES[working_space][1], usd_color_space=image_io.WORKING_SPACES[working_space][2],
         channels=layout, opacity=opacity,
+        inputs=tuple(InputShading(name=ch.name, mx_type=ch.mx_type, colour=ch.kind == "colour",
+                                  source_texture=asset(input_files[ch.name][0]) if ch.pixels[0] is not None else "",
+                                  target_texture=asset(input_files[ch.name][-1]) if ch.pixels[1] is not None else "",
+                                  values=ch.values,
+                                  fallback_keys=tuple((t, w, asset(n)) for (t, w), n in zip(keys, input_files[ch.name]))
+                                  if ch.textured else ())
+                     for ch in inputs),
     )
     indexed = shared.interpolation == "faceVarying"
     return StagePlan(
@@ -449,9 +483,10 @@ def _write_json(path: str, data: dict) -> None:
 
 
 def write_debug_images(folder: str, src: MeshData, tgt: MeshData, src_img: Image, tgt_img: Image,
-                       shared: SharedUV, tris, warped: dict, size: int = 512) -> list[str]:
-    """The pictures a person checks first: the three UV layouts over their textures, and the
-    warped textures."""
+                       shared: SharedUV, tris, warped: dict, size: int = 512, extra=()) -> list[str]:
+    """The pictures a person checks first: the three UV layouts over their textures, the
+    warped textures, and each other textured input of the material warped (``<input>_source.png``,
+    ``<input>_target.png``; data inputs shown as stored, 0 black and 1 white)."""
     os.makedirs(folder, exist_ok=True)
     s_tri = src.uv.corners()[tris.corners]
     t_tri = tgt.uv.corners()[tris.corners]
@@ -469,4 +504,10 @@ def write_debug_images(folder: str, src: MeshData, tgt: MeshData, src_img: Image
         path = os.path.join(folder, name)
         image_io.write_png(path, img)
         written.append(path)
+    for ch in extra:
+        for role, img in zip(("source", "target"), ch.pixels):
+            if img is not None:
+                path = os.path.join(folder, f"{ch.name}_{role}.png")
+                image_io.write_png(path, img, linear=ch.kind == "colour")
+                written.append(path)
     return written

@@ -15,7 +15,7 @@ from pxr import Ar, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdUtils
 from .errors import InputError, InputNotFoundError, UsageError, exception_text, library_text, quote_path, safe_text
 from .magic import mismatch
 from .mesh import check_mesh, check_same_topology
-from .model import MeshData, TextureRef, UVSet
+from .model import SURFACE_INPUTS, MaterialInput, MeshData, TextureRef, UVSet
 
 USD_EXTENSIONS = (".usda", ".usdc", ".usd", ".usdz")
 _WRAPS = {"repeat": "repeat", "clamp": "clamp", "mirror": "mirror", "black": "black", "useMetadata": "repeat"}
@@ -244,10 +244,7 @@ def _extract_packaged(resolved: str, scratch: str, origin: str, flag: str) -> st
     return path
 
 
-def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = None) -> TextureRef:
-    """The colour texture of the material bound to ``prim``: UsdPreviewSurface
-    ``inputs:diffuseColor`` <- UsdUVTexture ``inputs:file``."""
-    flag = f"--{role}-texture"
+def _surface_of(prim: Usd.Prim, where: str, flag: str):
     material, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()
     if not material:
         raise InputError(f"mesh {where} has no bound material to take a texture from; pass {flag} FILE.")
@@ -256,17 +253,26 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
         raise InputError(
             f"material <{material.GetPath()}> of mesh {where} has no UsdPreviewSurface on outputs:surface; pass {flag} FILE."
         )
-    diffuse = surface.GetInput("diffuseColor")
-    sources = diffuse.GetConnectedSources()[0] if diffuse else []
+    return surface
+
+
+def _uv_texture(surface: UsdShade.Shader, name: str):
+    """(UsdUVTexture shader, output name) feeding ``inputs:name``, or (None, "") when it is not
+    connected, or (the other shader, "") when something else feeds it."""
+    inp = surface.GetInput(name)
+    sources = inp.GetConnectedSources()[0] if inp else []
     if not sources:
-        raise InputError(f"<{surface.GetPath()}.inputs:diffuseColor> of mesh {where} is not textured; pass {flag} FILE.")
-    tex = UsdShade.Shader(sources[0].source.GetPrim())
-    if not tex or tex.GetIdAttr().Get() != "UsdUVTexture":
-        raise InputError(f"<{surface.GetPath()}.inputs:diffuseColor> of mesh {where} is not fed by a UsdUVTexture; pass {flag} FILE.")
+        return None, ""
+    return UsdShade.Shader(sources[0].source.GetPrim()), str(sources[0].sourceName)
+
+
+def _texture_ref(tex: UsdShade.Shader, where: str, flag: str, scratch: str | None) -> TextureRef:
+    """The file, wrap modes and colour space of a UsdUVTexture."""
     file_input = tex.GetInput("file")
     origin = f"<{tex.GetPath()}.inputs:file>"
+    fix = f" or pass {flag} FILE" if flag else ""
     if not file_input:
-        raise InputError(f"{origin} of mesh {where} is not authored; pass {flag} FILE.")
+        raise InputError(f"{origin} of mesh {where} is not authored; author it{fix}.")
     authored, resolved = _asset(file_input.GetAttr())
     identifier = resolved
     if resolved and scratch and Ar.IsPackageRelativePath(resolved):
@@ -274,7 +280,7 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
     if not resolved or not os.path.isfile(resolved):
         shown = f" (resolved to {quote_path(resolved)})" if resolved else ""
         raise InputNotFoundError(f"texture @{authored}@ of {origin} (mesh {where}){shown} does not exist; "
-                                 f"fix the asset path or pass {flag} FILE.")
+                                 f"fix the asset path{fix}.")
 
     def _get(name: str, default: str) -> str:
         inp = tex.GetInput(name)
@@ -282,13 +288,78 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
         return str(value) if value else default
 
     wrap = (_WRAPS.get(_get("wrapS", "useMetadata"), "repeat"), _WRAPS.get(_get("wrapT", "useMetadata"), "repeat"))
-    cs = _get("sourceColorSpace", "auto")
+    return TextureRef(resolved=resolved, authored=authored, origin=origin, wrap=wrap,
+                      color_space=_get("sourceColorSpace", "auto"), identifier=identifier)
+
+
+def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = None) -> TextureRef:
+    """The colour texture of the material bound to ``prim``: UsdPreviewSurface
+    ``inputs:diffuseColor`` <- UsdUVTexture ``inputs:file``."""
+    flag = f"--{role}-texture"
+    surface = _surface_of(prim, where, flag)
+    tex, _output = _uv_texture(surface, "diffuseColor")
+    if tex is None:
+        raise InputError(f"<{surface.GetPath()}.inputs:diffuseColor> of mesh {where} is not textured; pass {flag} FILE.")
+    if not tex or tex.GetIdAttr().Get() != "UsdUVTexture":
+        raise InputError(f"<{surface.GetPath()}.inputs:diffuseColor> of mesh {where} is not fed by a UsdUVTexture; pass {flag} FILE.")
+    ref = _texture_ref(tex, where, flag, scratch)
     # the material's opacity comes from this texture's alpha: the morph's opacity will too
-    opacity = surface.GetInput("opacity")
-    opacity_sources = opacity.GetConnectedSources()[0] if opacity else []
-    from_alpha = any(src.source.GetPrim() == tex.GetPrim() and src.sourceName == "a" for src in opacity_sources)
-    return TextureRef(resolved=resolved, authored=authored, origin=origin, wrap=wrap, color_space=cs, identifier=identifier,
-                      opacity_from_alpha=from_alpha)
+    opacity_tex, output = _uv_texture(surface, "opacity")
+    from_alpha = opacity_tex is not None and opacity_tex.GetPrim() == tex.GetPrim() and output == "a"
+    return dataclasses.replace(ref, opacity_from_alpha=from_alpha)
+
+
+def _vec4(tex: UsdShade.Shader, name: str, default: float) -> tuple[float, float, float, float]:
+    inp = tex.GetInput(name)
+    value = inp.Get() if inp else None
+    if value is None:
+        return (default,) * 4
+    out = tuple(float(v) for v in value)
+    return (out + (default,) * 4)[:4] if len(out) < 4 else out[:4]
+
+
+def read_material_inputs(prim: Usd.Prim, where: str, role: str, scratch: str | None = None,
+                         notes: list[str] | None = None) -> tuple[MaterialInput, ...]:
+    """The bound UsdPreviewSurface's other inputs (``model.SURFACE_INPUTS``) that are authored:
+    textured (UsdUVTexture: file, output, scale, bias, wrap) or constant. An opacity taken from
+    the diffuse texture's alpha travels with that texture instead."""
+    flag = f"--{role}-texture"
+    try:
+        surface = _surface_of(prim, where, flag)
+    except InputError:
+        return ()
+    diffuse_tex, _ = _uv_texture(surface, "diffuseColor")
+    for name in ("normal", "displacement"):
+        inp = surface.GetInput(name)
+        if notes is not None and inp and (inp.HasConnectedSource() or inp.GetAttr().HasAuthoredValue()):
+            notes.append(f"<{surface.GetPath()}.inputs:{name}> of mesh {where} is not morphed yet: "
+                         f"the morph's material leaves {name} unset")
+    out = []
+    for name, (_kind, mx_type, _default) in SURFACE_INPUTS.items():
+        inp = surface.GetInput(name)
+        if not inp:
+            continue
+        tex, output = _uv_texture(surface, name)
+        if tex is not None:
+            if not tex or tex.GetIdAttr().Get() != "UsdUVTexture":
+                raise InputError(f"<{surface.GetPath()}.inputs:{name}> of mesh {where} is fed by "
+                                 f"{tex.GetIdAttr().Get() if tex else 'nothing valid'}, not a UsdUVTexture; "
+                                 "bake it to a texture first.")
+            if name == "opacity" and diffuse_tex is not None and tex.GetPrim() == diffuse_tex.GetPrim():
+                continue  # the colour texture's alpha
+            if output not in ("rgb", "r", "g", "b", "a"):
+                raise InputError(f"<{surface.GetPath()}.inputs:{name}> of mesh {where} reads output {output!r} of "
+                                 f"<{tex.GetPath()}>; usdmorph reads rgb, r, g, b or a.")
+            if (mx_type == "float") != (output != "rgb"):
+                raise InputError(f"<{surface.GetPath()}.inputs:{name}> of mesh {where} reads output {output!r}, "
+                                 f"which does not fit its type; connect {'r, g, b or a' if mx_type == 'float' else 'rgb'}.")
+            out.append(MaterialInput(name=name, texture=_texture_ref(tex, where, "", scratch), output=output,
+                                     scale=_vec4(tex, "scale", 1.0), bias=_vec4(tex, "bias", 0.0)))
+        elif inp.GetAttr().HasAuthoredValue():
+            value = inp.Get()
+            value = float(value) if mx_type == "float" else tuple(float(v) for v in value)
+            out.append(MaterialInput(name=name, value=value))
+    return tuple(out)
 
 
 def read_inputs(source: str, target: str, source_prim: str | None, target_prim: str | None,
@@ -386,6 +457,7 @@ def read_mesh(
     if len(indices) and (indices.min() < 0 or indices.max() >= len(points)):
         raise InputError(f"mesh {where} has faceVertexIndices outside [0, {len(points)}); fix the mesh.")
     uv = _read_uv(prim, uv_primvar, tc, indices, len(points), where)
+    material = read_material_inputs(prim, where, role, scratch, notes)
     if texture_override:
         texture = TextureRef(resolved=texture_override, authored=texture_override, origin=f"--{role}-texture",
                              color_space=texture_color_space or "auto")
@@ -413,4 +485,5 @@ def read_mesh(
         up_axis=up_axis,
         meters_per_unit=meters_per_unit,
         time=time_text,
+        material=material,
     )

@@ -10,22 +10,40 @@ MaterialX (render context ``mtlx``)::
 
 Where an input's opacity is its texture's alpha, the images and the mix are color4, and
 ND_convert_color4_color3 feeds diffuseColor and ND_extract_color4 (index 3) feeds opacity.
+Every other morphed input (``material.py``) gets its own ND_image_<type> per textured end (a
+constant on the mix for a constant end) and ND_mix_<type> with the same weight.
 
 Universal fallback (``outputs:surface``) for renderers without MaterialX::
 
     UsdPrimvarReader_float2 (st) -> UsdUVTexture (file time-sampled through K pre-blended
     keys, held between samples; sourceColorSpace "raw") -> UsdPreviewSurface.diffuseColor
-    (and outputs:a -> opacity where the opacity is the alpha)
+    (and outputs:a -> opacity where the opacity is the alpha); one UsdUVTexture per other
+    textured input, or the input itself time-sampled when both ends are constants
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pxr import Sdf, Usd, UsdShade
+from pxr import Gf, Sdf, Usd, UsdShade
 
 WORKING_SPACE = "lin_rec709"
 MIX_INPUT = "morph_mix"
+
+
+@dataclass(frozen=True)
+class InputShading:
+    """One UsdPreviewSurface input besides diffuseColor (``material.Channel`` on its way out):
+    the warped texture of each end ("" for a constant end, whose value is in ``values``) and the
+    fallback's keys (empty when both ends are constant: the input itself is then time-sampled)."""
+
+    name: str
+    mx_type: str  # "float" or "color3"
+    colour: bool  # colour-managed (emissiveColor, specularColor) or data
+    source_texture: str
+    target_texture: str
+    values: tuple
+    fallback_keys: tuple[tuple[float, float, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -43,6 +61,7 @@ class ShadingPlan:
     usd_color_space: str = "lin_rec709_scene"  # the same, as a USD ColorSpaceAPI name
     channels: str = "RGB"  # the EXRs' layout: Y, YA, RGB or RGBA (straight colour)
     opacity: bool = False  # the surface's opacity is the textures' alpha
+    inputs: tuple[InputShading, ...] = ()  # the surface's other morphed inputs
 
 
 def fallback_key_times(start: float, end: float, count: int) -> list[tuple[float, float]]:
@@ -100,8 +119,7 @@ def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan)
         weight_attr = weight.GetAttr()
     else:
         weight_attr = mix_input.GetAttr()
-    weight_attr.Set(0.0, Usd.TimeCode(plan.start))
-    weight_attr.Set(1.0, Usd.TimeCode(plan.end))
+    _weight(weight_attr, plan)
     mix_out = mix.CreateOutput("out", vtype)
 
     surface = _shader(stage, material_path.AppendChild("mtlx_surface"), "ND_UsdPreviewSurface_surfaceshader")
@@ -117,6 +135,8 @@ def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan)
             alpha.CreateOutput("out", Sdf.ValueTypeNames.Float))
     else:
         diffuse.ConnectToSource(mix_out)
+    for inp in plan.inputs:
+        _mtlx_input(stage, material_path, material, surface, st_out, inp, plan)
     surface_out = surface.CreateOutput("out", Sdf.ValueTypeNames.Token)
     material.CreateSurfaceOutput("mtlx").ConnectToSource(surface_out)
 
@@ -125,20 +145,86 @@ def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan)
     reader.CreateInput("varname", Sdf.ValueTypeNames.String).Set(plan.uv_primvar)
     reader_out = reader.CreateOutput("result", Sdf.ValueTypeNames.Float2)
 
-    tex = _shader(stage, material_path.AppendChild("preview_texture"), "UsdUVTexture")
-    file_input = tex.CreateInput("file", Sdf.ValueTypeNames.Asset)
-    for time, _weight, asset in plan.fallback_keys:
-        file_input.Set(Sdf.AssetPath(asset), Usd.TimeCode(time))
-    tex.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set("raw")
-    tex.CreateInput("wrapS", Sdf.ValueTypeNames.Token).Set("clamp")
-    tex.CreateInput("wrapT", Sdf.ValueTypeNames.Token).Set("clamp")
-    tex.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(reader_out)
+    tex = _key_texture(stage, material_path.AppendChild("preview_texture"), plan.fallback_keys, reader_out)
     rgb = tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
 
     preview = _shader(stage, material_path.AppendChild("preview_surface"), "UsdPreviewSurface")
     preview.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(rgb)
     if plan.opacity:  # a one-channel file's a output is 1, a two-channel file's its second channel
         preview.CreateInput("opacity", Sdf.ValueTypeNames.Float).ConnectToSource(tex.CreateOutput("a", Sdf.ValueTypeNames.Float))
-    preview.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(0.6)
+    if not any(inp.name == "roughness" for inp in plan.inputs):
+        preview.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(0.6)
+    for inp in plan.inputs:
+        _preview_input(stage, material_path, preview, reader_out, inp, plan)
     material.CreateSurfaceOutput().ConnectToSource(preview.CreateOutput("surface", Sdf.ValueTypeNames.Token))
     return material
+
+
+_TYPES = {"float": Sdf.ValueTypeNames.Float, "color3": Sdf.ValueTypeNames.Color3f}
+
+
+def _key_texture(stage, path: Sdf.Path, keys, reader_out) -> UsdShade.Shader:
+    """A UsdUVTexture whose file steps through pre-blended keys (held between samples), read
+    raw and clamped, at the shared st."""
+    tex = _shader(stage, path, "UsdUVTexture")
+    file_input = tex.CreateInput("file", Sdf.ValueTypeNames.Asset)
+    for time, _weight, asset in keys:
+        file_input.Set(Sdf.AssetPath(asset), Usd.TimeCode(time))
+    tex.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set("raw")
+    tex.CreateInput("wrapS", Sdf.ValueTypeNames.Token).Set("clamp")
+    tex.CreateInput("wrapT", Sdf.ValueTypeNames.Token).Set("clamp")
+    tex.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(reader_out)
+    return tex
+
+
+def _weight(attr: Usd.Attribute, plan: ShadingPlan) -> None:
+    """The morph's weight: 0 at START, 1 at END, linear between."""
+    attr.Set(0.0, Usd.TimeCode(plan.start))
+    attr.Set(1.0, Usd.TimeCode(plan.end))
+
+
+def _value(inp: InputShading, i: int):
+    v = inp.values[i]
+    return float(v) if inp.mx_type == "float" else Gf.Vec3f(*v)
+
+
+def _mtlx_input(stage, material_path, material, surface, st_out, inp: InputShading, plan: ShadingPlan) -> None:
+    """ND_image_<type> for each textured end (the constant of a constant end instead), mixed by
+    the morph's weight into the surface's input of the same name."""
+    vtype = _TYPES[inp.mx_type]
+    mix = _shader(stage, material_path.AppendChild(f"mtlx_{inp.name}_mix"), f"ND_mix_{inp.mx_type}")
+    for end, side, asset in ((0, "bg", inp.source_texture), (1, "fg", inp.target_texture)):
+        port = mix.CreateInput(side, vtype)
+        if asset:
+            role = "source" if end == 0 else "target"
+            image = _shader(stage, material_path.AppendChild(f"mtlx_{inp.name}_{role}_image"), f"ND_image_{inp.mx_type}")
+            file_input = image.CreateInput("file", Sdf.ValueTypeNames.Asset)
+            file_input.Set(Sdf.AssetPath(asset))
+            if inp.colour:
+                file_input.GetAttr().SetColorSpace(plan.color_space)
+            image.CreateInput("texcoord", Sdf.ValueTypeNames.Float2).ConnectToSource(st_out)
+            port.ConnectToSource(image.CreateOutput("out", vtype))
+        else:
+            port.Set(_value(inp, end))
+    weight = mix.CreateInput("mix", Sdf.ValueTypeNames.Float)
+    if plan.material_interface:
+        weight.ConnectToSource(material.GetInput(MIX_INPUT))
+    else:
+        _weight(weight.GetAttr(), plan)
+    surface.CreateInput(inp.name, vtype).ConnectToSource(mix.CreateOutput("out", vtype))
+
+
+def _preview_input(stage, material_path, preview, reader_out, inp: InputShading, plan: ShadingPlan) -> None:
+    """A UsdUVTexture stepping through the pre-blended keys, or, for two constants, the input
+    itself time-sampled from one to the other."""
+    vtype = _TYPES[inp.mx_type]
+    target = preview.CreateInput(inp.name, vtype)
+    if not inp.fallback_keys:
+        target.Set(_value(inp, 0), Usd.TimeCode(plan.start))
+        target.Set(_value(inp, 1), Usd.TimeCode(plan.end))
+        return
+    tex = _key_texture(stage, material_path.AppendChild(f"preview_{inp.name}"), inp.fallback_keys, reader_out)
+    if inp.mx_type == "float":
+        target.ConnectToSource(tex.CreateOutput("r", Sdf.ValueTypeNames.Float))
+    else:
+        target.ConnectToSource(tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3))
