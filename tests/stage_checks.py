@@ -10,6 +10,7 @@ MTLX_TYPES = {
     "vector2": {Sdf.ValueTypeNames.Float2},
     "color3": {Sdf.ValueTypeNames.Color3f},
     "color4": {Sdf.ValueTypeNames.Color4f},
+    "vector3": {Sdf.ValueTypeNames.Vector3f, Sdf.ValueTypeNames.Float3},
     "float": {Sdf.ValueTypeNames.Float},
     "filename": {Sdf.ValueTypeNames.Asset},
     "string": {Sdf.ValueTypeNames.String},

@@ -5,7 +5,11 @@ authors, the morph gets one channel: each end is the input's texture (decoded, t
 ``scale`` and ``bias`` applied, the chosen output taken, then warped into the shared map like the
 colour) or its constant (the authored value, else the spec's default), and the same
 time-varying weight mixes them. Colour inputs are decoded and converted like diffuseColor; data
-inputs are read as stored and never colour-converted. Both ends constant: no texture at all.
+inputs are read as stored and never colour-converted. A tangent-space normal map (``normal``,
+its scale and bias taking it to [-1, 1]) is read as data; each warped normal's (x, y) is then
+turned by its triangle's rotation or reflection from the input map to the shared map
+(``warp.reframe_normals``) and renormalised; its blends are renormalised too. Both ends
+constant: no texture at all.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import numpy as np
 
 from . import channels, image_io
 from .model import SURFACE_INPUTS, MaterialInput, MeshData
-from .warp import Coverage, warp_texture
+from .warp import Coverage, reframe_normals, warp_texture
 
 _INDEX = {"r": 0, "g": 1, "b": 2, "a": 3}
 
@@ -28,8 +32,8 @@ class Channel:
     textured one)."""
 
     name: str
-    kind: str  # "colour" or "data"
-    mx_type: str  # "float" or "color3"
+    kind: str  # "colour", "data" or "normal"
+    mx_type: str  # "float", "color3" or "vector3"
     pixels: tuple[np.ndarray | None, np.ndarray | None]
     values: tuple[float | tuple | None, float | tuple | None]
     sources: tuple[str, str]  # what each end came from, for the report
@@ -85,12 +89,17 @@ def morph_channels(src: MeshData, tgt: MeshData, coverage: Coverage, tri_corners
                 sources.append(f"constant {shown}")
                 continue
             ref = inp.texture
-            img = image_io.read_texture(ref.resolved, ref.origin, ref.color_space, data=kind == "data")
-            colour = img.pixels if kind == "data" else channels.unpremultiply(img.pixels, img.channels)  # straight
+            data = kind != "colour"
+            img = image_io.read_texture(ref.resolved, ref.origin, ref.color_space, data=data)
+            colour = img.pixels if data else channels.unpremultiply(img.pixels, img.channels)  # straight
             plane = _select(colour, img.channels, inp, mx_type)
             if kind == "colour" and working_space != "lin_rec709":
                 plane = image_io.to_working_space(plane, working_space)
-            pixels[i] = warp_texture(plane, coverage, mesh.uv.corners()[tri_corners], wrap=ref.wrap, filter=filter)
+            input_tri = mesh.uv.corners()[tri_corners]
+            # data may be signed once scale and bias are applied (a normal in [-1, 1]): no clamp at 0
+            pixels[i] = warp_texture(plane, coverage, input_tri, wrap=ref.wrap, filter=filter, signed=data)
+            if kind == "normal":  # the tangent frame turns (or mirrors) with the shared map
+                reframe_normals(pixels[i], coverage, input_tri)
             sources.append(f"{ref.name} ({inp.output})")
         out.append(Channel(name=name, kind=kind, mx_type=mx_type, pixels=(pixels[0], pixels[1]),
                            values=(values[0], values[1]), sources=(sources[0], sources[1])))

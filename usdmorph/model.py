@@ -53,10 +53,11 @@ class TextureRef:
 
 
 #: UsdPreviewSurface inputs morphed besides diffuseColor: name -> (kind, MaterialX type, the
-#: spec's default). "colour" inputs are colour-managed like diffuseColor; "data" never are.
-#: normal and displacement are not among them yet (a normal map needs its tangent frame turned
-#: with the shared map: issue 6).
+#: spec's default). "colour" inputs are colour-managed like diffuseColor; "data" never are;
+#: "normal" is a tangent-space normal map, turned with the shared map's tangent frames.
+#: displacement is not among them yet.
 SURFACE_INPUTS = {
+    "normal": ("normal", "vector3", (0.0, 0.0, 1.0)),
     "emissiveColor": ("colour", "color3", (0.0, 0.0, 0.0)),
     "specularColor": ("colour", "color3", (0.0, 0.0, 0.0)),
     "metallic": ("data", "float", 0.0),

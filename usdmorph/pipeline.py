@@ -27,7 +27,7 @@ from .verify import verify_staged
 from .shared_map import DEFAULT_UV_METHOD, UV_METHODS, build_shared_map
 from .packing import default_padding
 from .seams import find_seams
-from .warp import FILTERS, compute_coverage, cross_fade, set_threads, warp_texture
+from .warp import FILTERS, compute_coverage, cross_fade, normalise, set_threads, warp_texture
 
 log = logging.getLogger("usdmorph")
 
@@ -322,13 +322,15 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
                 if not ch.textured:
                     continue
                 ends = [ch.end_image(i, (size, size)) for i in (0, 1)]
-                input_layout = "Y" if ch.mx_type == "float" else "RGB"
+                input_layout = "Y" if ch.mx_type == "float" else "RGB"  # a normal's x, y, z as R, G, B
                 space = working_space if ch.kind == "colour" else "raw"
                 buf = None
                 for k, ((_t, w), name) in enumerate(zip(keys, input_files[ch.name])):
                     img = ends[0] if k == 0 else ends[1] if k == len(keys) - 1 else cross_fade(ends[0], ends[1], w, out=buf)
                     if 0 < k < len(keys) - 1:
                         buf = img
+                        if ch.kind == "normal":  # a blend of unit vectors is shorter: renormalise
+                            normalise(img)
                     image_io.write_exr(staging.texture_path(name), img, half=half, compression=compression, tiled=tiled,
                                        layout=input_layout,
                                        metadata={"software": tool, "usdmorph:input": ch.name, "usdmorph:blendWeight": f"{w:.6g}",

@@ -329,7 +329,7 @@ def read_material_inputs(prim: Usd.Prim, where: str, role: str, scratch: str | N
     except InputError:
         return ()
     diffuse_tex, _ = _uv_texture(surface, "diffuseColor")
-    for name in ("normal", "displacement"):
+    for name in ("displacement",):
         inp = surface.GetInput(name)
         if notes is not None and inp and (inp.HasConnectedSource() or inp.GetAttr().HasAuthoredValue()):
             notes.append(f"<{surface.GetPath()}.inputs:{name}> of mesh {where} is not morphed yet: "

@@ -160,7 +160,9 @@ def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan)
     return material
 
 
-_TYPES = {"float": Sdf.ValueTypeNames.Float, "color3": Sdf.ValueTypeNames.Color3f}
+_TYPES = {"float": Sdf.ValueTypeNames.Float, "color3": Sdf.ValueTypeNames.Color3f, "vector3": Sdf.ValueTypeNames.Vector3f}
+#: the UsdPreviewSurface fallback's own input types where they differ from MaterialX's
+_PREVIEW_TYPES = {"normal": Sdf.ValueTypeNames.Normal3f}
 
 
 def _key_texture(stage, path: Sdf.Path, keys, reader_out) -> UsdShade.Shader:
@@ -188,6 +190,10 @@ def _value(inp: InputShading, i: int):
     return float(v) if inp.mx_type == "float" else Gf.Vec3f(*v)
 
 
+def _is_normal(inp: InputShading) -> bool:
+    return inp.mx_type == "vector3"
+
+
 def _mtlx_input(stage, material_path, material, surface, st_out, inp: InputShading, plan: ShadingPlan) -> None:
     """ND_image_<type> for each textured end (the constant of a constant end instead), mixed by
     the morph's weight into the surface's input of the same name."""
@@ -211,13 +217,18 @@ def _mtlx_input(stage, material_path, material, surface, st_out, inp: InputShadi
         weight.ConnectToSource(material.GetInput(MIX_INPUT))
     else:
         _weight(weight.GetAttr(), plan)
-    surface.CreateInput(inp.name, vtype).ConnectToSource(mix.CreateOutput("out", vtype))
+    out = mix.CreateOutput("out", vtype)
+    if _is_normal(inp):  # a blend of unit vectors is shorter than one
+        unit = _shader(stage, material_path.AppendChild(f"mtlx_{inp.name}_normalize"), "ND_normalize_vector3")
+        unit.CreateInput("in", vtype).ConnectToSource(out)
+        out = unit.CreateOutput("out", vtype)
+    surface.CreateInput(inp.name, vtype).ConnectToSource(out)
 
 
 def _preview_input(stage, material_path, preview, reader_out, inp: InputShading, plan: ShadingPlan) -> None:
     """A UsdUVTexture stepping through the pre-blended keys, or, for two constants, the input
     itself time-sampled from one to the other."""
-    vtype = _TYPES[inp.mx_type]
+    vtype = _PREVIEW_TYPES.get(inp.name, _TYPES[inp.mx_type])
     target = preview.CreateInput(inp.name, vtype)
     if not inp.fallback_keys:
         target.Set(_value(inp, 0), Usd.TimeCode(plan.start))

@@ -213,7 +213,7 @@ def _bilinear_into(texture, px, py, wrap_s, wrap_t, out, y, x):
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _bicubic_into(texture, px, py, out, y, x):
+def _bicubic_into(texture, px, py, out, y, x, lo):
     """Catmull-Rom at continuous pixel (px, py) into out[y, x], clamped at 0, when all 4 x 4
     taps lie inside the texture (returns False otherwise): the weights as cubic polynomials of
     the fraction, which sum to 1 by construction."""
@@ -244,12 +244,12 @@ def _bicubic_into(texture, px, py, out, y, x):
               + a3 * texture[y0 + 2, x0 + 3, c])
         r3 = (a0 * texture[y0 + 3, x0, c] + a1 * texture[y0 + 3, x0 + 1, c] + a2 * texture[y0 + 3, x0 + 2, c]
               + a3 * texture[y0 + 3, x0 + 3, c])
-        out[y, x, c] = max(b0 * r0 + b1 * r1 + b2 * r2 + b3 * r3, 0.0)
+        out[y, x, c] = max(b0 * r0 + b1 * r1 + b2 * r2 + b3 * r3, lo)
     return True
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _sample(tri_id, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, radius, out):
+def _sample(tri_id, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, radius, out, lo=0.0):
     """Per output texel: the same barycentric point of the input triangle (thesis eq. 3.11),
     looked up with the filter; where the shared map shrinks the texture, the ``subs[k]`` x
     ``subs[k]`` sub-samples of triangle k, spread over the texel's footprint through its
@@ -274,12 +274,12 @@ def _sample(tri_id, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, 
             if n <= 1 and kind == 1:
                 _bilinear_into(texture, px, py, wrap_s, wrap_t, out, y, x)
                 continue
-            if n <= 1 and kind == 2 and _bicubic_into(texture, px, py, out, y, x):
+            if n <= 1 and kind == 2 and _bicubic_into(texture, px, py, out, y, x, lo):
                 continue
             if n <= 1:
                 _lookup(texture, px, py, kind, radius, wrap_s, wrap_t, acc, wx, wy)
                 for cc in range(ch):  # negative lobes of the sharp filters must not make negative light
-                    out[y, x, cc] = max(acc[cc], 0.0) if kind >= 2 else acc[cc]
+                    out[y, x, cc] = max(acc[cc], lo) if kind >= 2 else acc[cc]
                 continue
             a, b, c2, d = jac[k, 0, 0], jac[k, 0, 1], jac[k, 1, 0], jac[k, 1, 1]
             for j in range(n):
@@ -289,7 +289,7 @@ def _sample(tri_id, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, 
                     _lookup(texture, px + a * ox + b * oy, py + c2 * ox + d * oy, kind, radius, wrap_s, wrap_t, acc, wx, wy)
             inv = 1.0 / (n * n)
             for cc in range(ch):
-                out[y, x, cc] = max(acc[cc] * inv, 0.0) if kind >= 2 else acc[cc] * inv
+                out[y, x, cc] = max(acc[cc] * inv, lo) if kind >= 2 else acc[cc] * inv
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
@@ -345,6 +345,7 @@ def warp_texture(
     wrap: tuple[str, str] = ("repeat", "repeat"),
     filter: str = "bilinear",
     supersample: bool = True,
+    signed: bool = False,
 ) -> np.ndarray:
     """Re-sample ``texture`` from its own UV map into the shared map.
 
@@ -353,7 +354,9 @@ def warp_texture(
     order as the shared-map triangles ``coverage`` was computed from.
     ``filter``: lanczos3, bicubic (Catmull-Rom), bilinear or nearest reconstruction; where the
     shared map shrinks the texture, each texel averages n x n filtered sub-samples spread over
-    its footprint (``supersample``; n follows the triangle's Jacobian, at most 8).
+    its footprint (``supersample``; n follows the triangle's Jacobian, at most 8). The sharp
+    filters' negative lobes are clamped at 0 (no negative light) unless the values are
+    ``signed`` (normals, displacement).
     Returns (h, w, ch) float32 with every texel defined (gutter filled).
     """
     if filter not in FILTERS:
@@ -377,7 +380,7 @@ def warp_texture(
             offsets = _nearest_known(hit)
     out = np.empty((h, w, tex.shape[2]), dtype=np.float32)  # every texel is sampled or filled
     _sample(coverage.tri_id, coverage.bary, src, jac, subs, tex, _WRAP_CODE[wrap[0]], _WRAP_CODE[wrap[1]],
-            kind, radius, out)
+            kind, radius, out, -np.inf if signed else 0.0)
     if offsets is not None:
         _dilate(out, offsets)
     return out
@@ -485,3 +488,74 @@ def cross_fade(a: np.ndarray, b: np.ndarray, weight: float, out: np.ndarray | No
         out = np.empty_like(a)
     _cross_fade(np.ascontiguousarray(a), np.ascontiguousarray(b), float(weight), out)
     return out
+
+
+def tangent_turns(shared_tri_st: np.ndarray, input_tri_st: np.ndarray) -> np.ndarray:
+    """(t, 2, 2) per triangle: the orthogonal part (polar decomposition) of the map from the
+    input's st to the shared st, a rotation or, where the shared map mirrors the triangle, a
+    reflection. A tangent-space normal's (x, y) turns with it: the tangent frame follows
+    d P / d st, so if st' = J st then (x', y') = U (x, y). Identity where a triangle is flat."""
+    inv, ok = inverse_2x2(edge_matrix(np.asarray(input_tri_st, dtype=np.float64)), tol=1e-18)
+    j = np.einsum("tij,tjk->tik", edge_matrix(np.asarray(shared_tri_st, dtype=np.float64)), inv)
+    det = j[:, 0, 0] * j[:, 1, 1] - j[:, 0, 1] * j[:, 1, 0]
+    turn = np.arctan2(j[:, 1, 0] - j[:, 0, 1], j[:, 0, 0] + j[:, 1, 1])  # rotations: [[c, -s], [s, c]]
+    flip = np.arctan2(j[:, 1, 0] + j[:, 0, 1], j[:, 0, 0] - j[:, 1, 1])  # reflections: [[c, s], [s, -c]]
+    mirrored = det < 0
+    a = np.where(mirrored, flip, turn)
+    c, s = np.cos(a), np.sin(a)
+    u = np.empty((len(j), 2, 2))
+    u[:, 0, 0] = c
+    u[:, 0, 1] = np.where(mirrored, s, -s)
+    u[:, 1, 0] = s
+    u[:, 1, 1] = np.where(mirrored, -c, c)
+    u[~ok | (det == 0)] = np.eye(2)
+    return u
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _reframe(img, tri_id, offsets, has_offsets, u):
+    h, w = tri_id.shape
+    for y in numba.prange(h):
+        for x in range(w):
+            k = tri_id[y, x]
+            if k < 0 and has_offsets:
+                k = tri_id[y + offsets[y, x, 0], x + offsets[y, x, 1]]
+            nx, ny, nz = img[y, x, 0], img[y, x, 1], img[y, x, 2]
+            if k >= 0:
+                nx, ny = u[k, 0, 0] * nx + u[k, 0, 1] * ny, u[k, 1, 0] * nx + u[k, 1, 1] * ny
+            norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+            if norm > 1e-12:
+                img[y, x, 0], img[y, x, 1], img[y, x, 2] = nx / norm, ny / norm, nz / norm
+            else:
+                img[y, x, 0], img[y, x, 1], img[y, x, 2] = 0.0, 0.0, 1.0
+
+
+def reframe_normals(normals: np.ndarray, coverage: Coverage, input_tri_st: np.ndarray) -> np.ndarray:
+    """A warped tangent-space normal map (h, w, 3), values in [-1, 1], re-expressed in the shared
+    map's tangent frames (``tangent_turns`` of each texel's triangle; a gutter texel takes its
+    nearest covered texel's) and renormalised, in place. Returns it."""
+    if coverage.tri_st is None:
+        raise ValueError("reframing normals needs the coverage's shared-map triangles")
+    u = tangent_turns(coverage.tri_st, input_tri_st)
+    offsets = coverage.gutter_offsets
+    _reframe(normals, coverage.tri_id, offsets if offsets is not None else np.zeros((1, 1, 2), np.int32),
+             offsets is not None, u)
+    return normals
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _normalise(img):
+    for y in numba.prange(img.shape[0]):
+        for x in range(img.shape[1]):
+            n = np.sqrt(img[y, x, 0] ** 2 + img[y, x, 1] ** 2 + img[y, x, 2] ** 2)
+            if n > 1e-12:
+                for c in range(3):
+                    img[y, x, c] /= n
+            else:
+                img[y, x, 0], img[y, x, 1], img[y, x, 2] = 0.0, 0.0, 1.0
+
+
+def normalise(img: np.ndarray) -> np.ndarray:
+    """Unit vectors (h, w, 3), in place ((0, 0, 1) where a blend cancels out). Returns it."""
+    _normalise(img)
+    return img
