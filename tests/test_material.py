@@ -191,3 +191,23 @@ def test_spot_roughness_from_its_texture_follows_the_surface(tmp_path):
     assert np.median(diff) < 0.01 and np.mean(diff) < 0.03, (np.median(diff), np.mean(diff))
     # and not because both are flat: the roughness varies over the surface as the texture does
     assert np.std(a) > 0.1
+
+
+def test_opacity_from_alpha_on_one_side_and_an_input_on_the_other_is_logged(tmp_path, caplog):
+    points, counts, indices, base = grid_mesh(4, 4)
+    st = _st(32)
+    folder = tmp_path / "in"
+    folder.mkdir()
+    rgba = np.concatenate([analytic(st), np.full((32, 32, 1), 0.5)], -1).astype(np.float32)
+    s_tex = write_texture(str(folder / "s.png"), rgba)
+    t_tex = write_texture(str(folder / "t.png"), analytic(st, 0.3).astype(np.float32))
+    s = write_mesh_layer(str(folder / "s.usda"), points, counts, indices, similarity(base, 10, 0.7), None, "vertex", s_tex,
+                         root="S", opacity=True)
+    t = write_mesh_layer(str(folder / "t.usda"), points, counts, indices, similarity(base, 60, 0.7), None, "vertex", t_tex,
+                         root="T", inputs={"opacity": 0.25})
+    with caplog.at_level("WARNING", logger="usdmorph"):
+        r = usdmorph.morph(s, t, str(tmp_path / "m.usdc"))
+    assert "takes it from the alpha" in caplog.text
+    assert r.report["exr"]["opacity_from_alpha"] and "opacity" not in r.report["material_inputs"]
+    stage = Usd.Stage.Open(str(tmp_path / "m.usdc"))
+    assert validation_errors(stage) == [] and materialx_errors(stage) == []

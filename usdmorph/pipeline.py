@@ -287,8 +287,15 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
             warped[role] = channels.unpremultiply(premultiplied, layout)
     extra = []  # the material's other inputs
     if src.material or tgt.material:
-        with timer.step("warp_inputs", "warping the material's other inputs"):
+        named = sorted({m.name for m in (*src.material, *tgt.material)})
+        with timer.step("warp_inputs", f"morphing the material's other inputs: {', '.join(named)}"):
             extra = morph_channels(src, tgt, coverage, tris.corners, filter, working_space)
+        if opacity and any(ch.name == "opacity" for ch in extra):
+            # one side's opacity is its colour texture's alpha, the other's its own input: one
+            # network input cannot take both; the alpha (A = 1 where a side has none) wins
+            log.warning("the opacity is the colour texture's alpha on one side and inputs:opacity on the other; "
+                        "the morph takes it from the alpha (1 where a texture has none)")
+            extra = [ch for ch in extra if ch.name != "opacity"]
 
     out_abs = os.path.abspath(output)
     out_dir = os.path.dirname(out_abs)
