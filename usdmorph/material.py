@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import channels, image_io
-from .model import SURFACE_INPUTS, MaterialInput, MeshData
+from .model import SURFACE_INPUTS, Image, MaterialInput, MeshData
 from .warp import Coverage, reframe_normals, warp_texture
 
 _INDEX = {"r": 0, "g": 1, "b": 2, "a": 3}
@@ -74,6 +74,7 @@ def morph_channels(src: MeshData, tgt: MeshData, coverage: Coverage, tri_corners
                    working_space: str) -> list[Channel]:
     """Every channel of the morph besides diffuseColor, in ``SURFACE_INPUTS`` order."""
     by_side = [{m.name: m for m in mesh.material} for mesh in (src, tgt)]
+    decoded: dict[tuple, Image] = {}  # one decode per file and mode (an ORM texture feeds three inputs)
     out = []
     for name, (kind, mx_type, _default) in SURFACE_INPUTS.items():
         if name not in by_side[0] and name not in by_side[1]:
@@ -90,7 +91,10 @@ def morph_channels(src: MeshData, tgt: MeshData, coverage: Coverage, tri_corners
                 continue
             ref = inp.texture
             data = kind != "colour"
-            img = image_io.read_texture(ref.resolved, ref.origin, ref.color_space, data=data)
+            key = (ref.resolved, ref.color_space, data)
+            if key not in decoded:
+                decoded[key] = image_io.read_texture(ref.resolved, ref.origin, ref.color_space, data=data)
+            img = decoded[key]
             colour = img.pixels if data else channels.unpremultiply(img.pixels, img.channels)  # straight
             plane = _select(colour, img.channels, inp, mx_type)
             if kind == "colour" and working_space != "lin_rec709":
