@@ -20,6 +20,7 @@ import numpy as np
 
 from . import channels, image_io
 from .model import SURFACE_INPUTS, Image, MaterialInput, MeshData
+from .udim import read_mosaic, tiles_used
 from .warp import Coverage, reframe_normals, warp_texture
 
 _INDEX = {"r": 0, "g": 1, "b": 2, "a": 3}
@@ -74,7 +75,7 @@ def morph_channels(src: MeshData, tgt: MeshData, coverage: Coverage, tri_corners
                    working_space: str) -> list[Channel]:
     """Every channel of the morph besides diffuseColor, in ``SURFACE_INPUTS`` order."""
     by_side = [{m.name: m for m in mesh.material} for mesh in (src, tgt)]
-    decoded: dict[tuple, Image] = {}  # one decode per file and mode (an ORM texture feeds three inputs)
+    decoded: dict[tuple, tuple[Image, np.ndarray | float]] = {}  # one decode per file and mode (an ORM texture feeds three inputs)
     out = []
     for name, (kind, mx_type, _default) in SURFACE_INPUTS.items():
         if name not in by_side[0] and name not in by_side[1]:
@@ -93,13 +94,17 @@ def morph_channels(src: MeshData, tgt: MeshData, coverage: Coverage, tri_corners
             data = kind != "colour"
             key = (ref.resolved, ref.color_space, data)
             if key not in decoded:
-                decoded[key] = image_io.read_texture(ref.resolved, ref.origin, ref.color_space, data=data)
-            img = decoded[key]
+                if ref.udim_tiles:
+                    mosaic = read_mosaic(ref, ref.color_space, data=data, used=tiles_used(mesh.uv.corners()[tri_corners]))
+                    decoded[key] = (mosaic.image, np.array([mosaic.columns, mosaic.rows], dtype=np.float64))
+                else:
+                    decoded[key] = (image_io.read_texture(ref.resolved, ref.origin, ref.color_space, data=data), 1.0)
+            img, grid = decoded[key]
             colour = img.pixels if data else channels.unpremultiply(img.pixels, img.channels)  # straight
             plane = _select(colour, img.channels, inp, mx_type)
             if kind == "colour" and working_space != "lin_rec709":
                 plane = image_io.to_working_space(plane, working_space)
-            input_tri = mesh.uv.corners()[tri_corners]
+            input_tri = mesh.uv.corners()[tri_corners] / grid  # UDIM space -> the mosaic
             # data may be signed once scale and bias are applied (a normal in [-1, 1]): no clamp at 0
             pixels[i] = warp_texture(plane, coverage, input_tri, wrap=ref.wrap, filter=filter, signed=data)
             if kind == "normal":  # the tangent frame turns (or mirrors) with the shared map

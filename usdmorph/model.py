@@ -46,6 +46,8 @@ class TextureRef:
     color_space: str = "auto"
     identifier: str = ""  # what to call it in reports: the package path for a texture inside a .usdz
     opacity_from_alpha: bool = False
+    udim_tiles: tuple[tuple[int, str], ...] = ()  # (tile number, file) when the path holds <UDIM>
+    fallback: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)  # the UsdUVTexture's, for missing tiles
 
     @property
     def name(self) -> str:

@@ -21,6 +21,7 @@ from .isolate import DEFAULT_TIMEOUT_S, run_isolated
 from .model import Image, MeshData, SharedUV
 from .pictures import draw_uv_layout, side_by_side
 from .material import morph_channels
+from .udim import read_mosaic, tiles_used
 from .usd_shade import InputShading, ShadingPlan, fallback_key_times
 from .usd_write import StagePlan, write_stage
 from .verify import verify_staged
@@ -112,6 +113,25 @@ def _read_isolated(kwargs: dict, timeout: float, memory_mb: int | None):
     raise type(first)(first.message.replace(f"'{which}'", quote_path(target))) from None
 
 
+def _read_colour(ref, tri_st: np.ndarray) -> tuple[Image, tuple[int, int], tuple[int, int]]:
+    """The colour texture: (image, UDIM grid (columns, rows), one tile's (w, h)); a plain
+    texture is one tile. ``tri_st``: the mesh's triangles in its UV map (which tiles it uses)."""
+    if ref.udim_tiles:
+        mosaic = read_mosaic(ref, ref.color_space, used=tiles_used(tri_st))
+        if mosaic.missing:
+            log.warning("UDIM tiles %s of %s do not exist: they read as the texture's fallback %s",
+                        ", ".join(map(str, mosaic.missing)), ref.origin, tuple(round(v, 4) for v in ref.fallback))
+        return mosaic.image, (mosaic.columns, mosaic.rows), mosaic.tile_size
+    img = image_io.read_texture(ref.resolved, ref.origin, ref.color_space)
+    return img, (1, 1), (img.width, img.height)
+
+
+def _atlas_side(tile: tuple[int, int], grid: tuple[int, int], ref) -> int:
+    if not ref.udim_tiles:
+        return max(tile)
+    return int(min(MAX_TEXTURE_SIZE, max(tile) * int(np.ceil(np.sqrt(len(ref.udim_tiles))))))
+
+
 def _describe(mesh: MeshData, image: Image) -> dict:
     return {
         "layer": mesh.layer,
@@ -131,6 +151,7 @@ def _describe(mesh: MeshData, image: Image) -> dict:
             "format": image.source_format,
             "decoded_as": image.source_color_space,
             "wrap": list(mesh.texture.wrap) if mesh.texture else [],
+            "udim_tiles": [t for t, _ in mesh.texture.udim_tiles] if mesh.texture else [],
         },
     }
 
@@ -242,8 +263,10 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], force)
 
     with timer.step("read_textures", "decoding textures"):
-        src_img = image_io.read_texture(src.texture.resolved, src.texture.origin, src.texture.color_space)
-        tgt_img = image_io.read_texture(tgt.texture.resolved, tgt.texture.origin, tgt.texture.color_space)
+        tri_corners = triangulate(src.face_counts).corners
+        (src_img, src_grid, src_tile), (tgt_img, tgt_grid, tgt_tile) = (
+            _read_colour(mesh.texture, mesh.uv.corners()[tri_corners]) for mesh in (src, tgt))
+        grids = {"source": np.array(src_grid, dtype=np.float64), "target": np.array(tgt_grid, dtype=np.float64)}
         if half is None:  # half floats unless an input holds more precision than they keep
             half = image_io.fits_half(src_img) and image_io.fits_half(tgt_img)
         # one channel layout for both ends: colour if either is, alpha if either has it
@@ -255,12 +278,13 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
             tgt_img = replace(tgt_img, pixels=image_io.to_working_space(tgt_img.pixels, working_space, layout))
     opacity = channels.has_alpha(layout) and (src.texture.opacity_from_alpha or tgt.texture.opacity_from_alpha)
 
-    size = texture_size or max(src_img.width, src_img.height, tgt_img.width, tgt_img.height)
+    # a UDIM input's tiles share one atlas: as many texels as they hold, rounded up to a square
+    size = texture_size or max(_atlas_side(src_tile, src_grid, src.texture), _atlas_side(tgt_tile, tgt_grid, tgt.texture))
     with timer.step("shared_uv", f"building the shared UV map ({uv_method}, blend {uv_blend:g})"):
         tris = triangulate(src.face_counts)
         shared = build_shared_map(src.uv, tgt.uv, tris, src.points, tgt.points, src.face_indices, method=uv_method,
                                   blend=uv_blend, size=size, padding=padding,
-                                  input_sizes=((src_img.width, src_img.height), (tgt_img.width, tgt_img.height)))
+                                  input_sizes=(src_tile, tgt_tile))
     q = shared.quality
     inputs = q["inputs"]
     log.info("shared map: charts %d (mirrored %d, repaired %d); flipped %d, degenerate %d triangles, overlap %.4f%% "
@@ -283,7 +307,8 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     with timer.step("warp", "warping both textures into the shared map"):
         for role, mesh, img in (("source", src, src_img), ("target", tgt, tgt_img)):
             # premultiplied in, straight out (usdmorph.channels)
-            premultiplied = warp_texture(img.pixels, coverage, mesh.uv.corners()[tris.corners], wrap=mesh.texture.wrap, filter=filter)
+            input_tri = mesh.uv.corners()[tris.corners] / grids[role]  # UDIM space -> the mosaic
+            premultiplied = warp_texture(img.pixels, coverage, input_tri, wrap=mesh.texture.wrap, filter=filter)
             warped[role] = channels.unpremultiply(premultiplied, layout)
     extra = []  # the material's other inputs
     if src.material or tgt.material:
@@ -358,7 +383,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     written = [os.path.join(out_dir, folder[2:], n) for n in texture_files]
     if debug_images:
         with timer.step("debug_images", f"writing pictures to {debug_images}"):
-            write_debug_images(debug_images, src, tgt, src_img, tgt_img, shared, tris, warped, extra=extra)
+            write_debug_images(debug_images, src, tgt, src_img, tgt_img, shared, tris, warped, extra=extra, grids=grids)
 
     result_report = {
         "usdmorph": __version__,
@@ -492,13 +517,14 @@ def _write_json(path: str, data: dict) -> None:
 
 
 def write_debug_images(folder: str, src: MeshData, tgt: MeshData, src_img: Image, tgt_img: Image,
-                       shared: SharedUV, tris, warped: dict, size: int = 512, extra=()) -> list[str]:
+                       shared: SharedUV, tris, warped: dict, size: int = 512, extra=(), grids=None) -> list[str]:
     """The pictures a person checks first: the three UV layouts over their textures, the
     warped textures, and each other textured input of the material warped (``<input>_source.png``,
     ``<input>_target.png``; data inputs shown as stored, 0 black and 1 white)."""
     os.makedirs(folder, exist_ok=True)
-    s_tri = src.uv.corners()[tris.corners]
-    t_tri = tgt.uv.corners()[tris.corners]
+    grids = grids or {"source": 1.0, "target": 1.0}
+    s_tri = src.uv.corners()[tris.corners] / grids["source"]  # a UDIM map drawn over its mosaic
+    t_tri = tgt.uv.corners()[tris.corners] / grids["target"]
     u_tri = shared.corners()[tris.corners]
     s_val, t_val, u_val = (x[tris.corners] for x in (src.uv.corner_index, tgt.uv.corner_index, shared.corner_index))
     pics = {

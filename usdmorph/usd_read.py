@@ -275,9 +275,13 @@ def _texture_ref(tex: UsdShade.Shader, where: str, flag: str, scratch: str | Non
         raise InputError(f"{origin} of mesh {where} is not authored; author it{fix}.")
     authored, resolved = _asset(file_input.GetAttr())
     identifier = resolved
-    if resolved and scratch and Ar.IsPackageRelativePath(resolved):
+    tiles: tuple[tuple[int, str], ...] = ()
+    if UsdShade.UdimUtils.IsUdimIdentifier(authored):
+        resolved, tiles = _udim_tiles(file_input.GetAttr(), authored, origin, where)
+        identifier = resolved
+    elif resolved and scratch and Ar.IsPackageRelativePath(resolved):
         resolved = _extract_packaged(resolved, scratch, origin, flag)
-    if not resolved or not os.path.isfile(resolved):
+    if not tiles and (not resolved or not os.path.isfile(resolved)):
         shown = f" (resolved to {quote_path(resolved)})" if resolved else ""
         raise InputNotFoundError(f"texture @{authored}@ of {origin} (mesh {where}){shown} does not exist; "
                                  f"fix the asset path{fix}.")
@@ -288,8 +292,27 @@ def _texture_ref(tex: UsdShade.Shader, where: str, flag: str, scratch: str | Non
         return str(value) if value else default
 
     wrap = (_WRAPS.get(_get("wrapS", "useMetadata"), "repeat"), _WRAPS.get(_get("wrapT", "useMetadata"), "repeat"))
+    if tiles:  # the tiles lie side by side: a lookup must not wrap into another tile
+        wrap = ("clamp", "clamp")
     return TextureRef(resolved=resolved, authored=authored, origin=origin, wrap=wrap,
-                      color_space=_get("sourceColorSpace", "auto"), identifier=identifier)
+                      color_space=_get("sourceColorSpace", "auto"), identifier=identifier, udim_tiles=tiles,
+                      fallback=_vec4(tex, "fallback", 0.0)[:3] + (_vec4(tex, "fallback", 1.0)[3],))
+
+
+def _udim_tiles(attr: Usd.Attribute, authored: str, origin: str, where: str) -> tuple[str, tuple[tuple[int, str], ...]]:
+    """The resolved ``<UDIM>`` path and its tiles 1001-1100 that exist, found with USD's own UDIM
+    helpers."""
+    stack = attr.GetPropertyStack(Usd.TimeCode.Default())
+    layer = stack[0].layer if stack else None
+    if layer is None or layer.anonymous:
+        raise InputError(f"{origin} of mesh {where} holds a <UDIM> path in an unsaved layer; save the layer first.")
+    template = UsdShade.UdimUtils.ResolveUdimPath(authored, layer)
+    found = UsdShade.UdimUtils.ResolveUdimTilePaths(template, layer) if template else []
+    tiles = sorted((int(tile), path) for path, tile in found if str(tile).isdigit() and 1001 <= int(tile) <= 1100)
+    if not tiles:
+        raise InputNotFoundError(f"texture @{authored}@ of {origin} (mesh {where}) does not exist: none of its UDIM "
+                                 "tiles 1001-1100 is there; fix the asset path or render the tiles.")
+    return template, tuple(tiles)
 
 
 def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = None) -> TextureRef:

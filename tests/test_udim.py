@@ -1,0 +1,89 @@
+"""UDIM inputs: tiles read with USD's UDIM helpers into one mosaic, missing tiles as the
+texture's fallback, the shared map over the whole tile range (issue 6, section 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+from builders import analytic, grid_mesh, write_mesh_layer, write_texture
+from fidelity import bilinear, interior_points, psnr
+from pxr import Gf, Sdf, Usd, UsdShade
+from stage_checks import morph_stage_errors
+
+import usdmorph
+from usdmorph import image_io
+from usdmorph.mesh import triangulate
+
+TILE = 64
+FALLBACK = (0.2, 0.4, 0.6, 1.0)
+
+
+def _tile_image(tile: int) -> np.ndarray:
+    x = (np.arange(TILE) + 0.5) / TILE
+    s, t = np.meshgrid(x, 1.0 - x)
+    return analytic(np.stack([s, t], -1), phase=0.1 * (tile - 1001)).astype(np.float32)
+
+
+def _three_tile_sheet():
+    """A 9 x 3 sheet cut into three islands, island i laid out in UDIM tile 1001 + i."""
+    points, counts, indices, base = grid_mesh(9, 3)
+    corners = points[indices][:, :2]
+    face = np.repeat(np.arange(len(counts)), 4)
+    centre_x = np.add.reduceat(corners[:, 0], np.arange(0, len(indices), 4)) / 4
+    island = np.minimum((centre_x * 3).astype(int), 2)[face]
+    uv = np.stack([(corners[:, 0] - island / 3) * 3 * 0.8 + 0.1 + island, corners[:, 1] * 0.8 + 0.1], 1)
+    return points, counts, indices, base, uv, island
+
+
+def test_three_tiles_with_one_missing(tmp_path, caplog):
+    points, counts, indices, base, uv, island = _three_tile_sheet()
+    folder = tmp_path / "in"
+    folder.mkdir()
+    for tile in (1001, 1002):  # 1003 is missing
+        write_texture(str(folder / f"paint.{tile}.exr"), _tile_image(tile))
+    s = write_mesh_layer(str(folder / "s.usda"), points, counts, indices, uv, np.arange(len(indices)), "faceVarying",
+                         str(folder / "paint.<UDIM>.exr"), root="S")
+    stage = Usd.Stage.Open(s)
+    UsdShade.Shader(stage.GetPrimAtPath("/S/Looks/M/Tex")).CreateInput("fallback", Sdf.ValueTypeNames.Float4).Set(
+        Gf.Vec4f(*FALLBACK))
+    stage.GetRootLayer().Save()
+    t_tex = write_texture(str(folder / "t.exr"), analytic(np.random.default_rng(0).random((TILE, TILE, 2))).astype(np.float32))
+    t = write_mesh_layer(str(folder / "t.usda"), points, counts, indices, base * 0.8 + 0.1, None, "vertex", t_tex, root="T")
+    with caplog.at_level("WARNING", logger="usdmorph"):
+        r = usdmorph.morph(s, t, str(tmp_path / "m.usdc"), frames=(1, 24))
+    assert "UDIM tiles 1003" in caplog.text and "fallback" in caplog.text
+    assert r.report["source"]["texture"]["udim_tiles"] == [1001, 1002]
+    assert r.report["texture_size"] == [TILE * 2, TILE * 2]  # three tiles' worth of texels, squared up
+    assert morph_stage_errors(Usd.Stage.Open(str(tmp_path / "m.usdc")), points, points, 1, 24) == []
+
+    tri = triangulate(counts)
+    shared = r.shared_uv.corners()[tri.corners]
+    src = uv[tri.corners]
+    tri_island = island[tri.corners[:, 0]]
+    warped = image_io.read_texture(r.textures[0]).pixels
+    for i in range(3):
+        keep = tri_island == i
+        at_shared, at_src = interior_points(shared[keep], src[keep], 4000, seed=i)
+        got = bilinear(warped, at_shared)
+        if i < 2:  # the tile's own painting, at the point's st inside the tile
+            want = analytic(at_src - [i, 0], phase=0.1 * i)
+            assert psnr(got, want) > 45.0, (i, psnr(got, want))
+        else:  # the missing tile reads as the fallback, as authored
+            np.testing.assert_allclose(got, np.broadcast_to(FALLBACK[:3], got.shape), atol=2e-3)
+
+
+def test_no_tile_at_all_is_an_error_naming_the_path(tmp_path):
+    from usdmorph.errors import InputNotFoundError
+
+    points, counts, indices, base, uv, _island = _three_tile_sheet()
+    folder = tmp_path / "in"
+    folder.mkdir()
+    s = write_mesh_layer(str(folder / "s.usda"), points, counts, indices, uv, np.arange(len(indices)), "faceVarying",
+                         str(folder / "none.<UDIM>.exr"), root="S")
+    t_tex = write_texture(str(folder / "t.exr"), np.full((8, 8, 3), 0.5, np.float32))
+    t = write_mesh_layer(str(folder / "t.usda"), points, counts, indices, base, None, "vertex", t_tex, root="T")
+    try:
+        usdmorph.morph(s, t, str(tmp_path / "m.usdc"))
+    except InputNotFoundError as exc:
+        assert "none.<UDIM>.exr" in str(exc) and "1001-1100" in str(exc)
+    else:
+        raise AssertionError("a UDIM path without tiles was accepted")
