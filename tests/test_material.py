@@ -211,3 +211,51 @@ def test_opacity_from_alpha_on_one_side_and_an_input_on_the_other_is_logged(tmp_
     assert r.report["exr"]["opacity_from_alpha"] and "opacity" not in r.report["material_inputs"]
     stage = Usd.Stage.Open(str(tmp_path / "m.usdc"))
     assert validation_errors(stage) == [] and materialx_errors(stage) == []
+
+
+def test_a_materialx_only_source_is_read(tmp_path):
+    """A source whose material has only a MaterialX network (ND_UsdPreviewSurface_surfaceshader
+    fed by ND_image_color3 with colorSpace srgb_texture and ND_image_float): its colour and its
+    roughness are morphed like a UsdPreviewSurface's."""
+    from pxr import Sdf
+
+    points, counts, indices, base = grid_mesh(6, 6)
+    st = _st(64)
+    folder = tmp_path / "in"
+    folder.mkdir()
+    colour = write_texture(str(folder / "c.png"), analytic(st).astype(np.float32))  # 8-bit sRGB
+    rough = write_texture(str(folder / "r.exr"), field(st, 1)[..., None].astype(np.float32))
+    s = write_mesh_layer(str(folder / "s.usda"), points, counts, indices, similarity(base, 20, 0.7), None, "vertex", None,
+                         root="S")
+    stage = Usd.Stage.Open(s)
+    mat = UsdShade.Material.Define(stage, "/S/Looks/X")
+    surf = UsdShade.Shader.Define(stage, "/S/Looks/X/Surface")
+    surf.CreateIdAttr("ND_UsdPreviewSurface_surfaceshader")
+    for name, node, file, vtype, space in (("diffuseColor", "ND_image_color3", colour, Sdf.ValueTypeNames.Color3f, "srgb_texture"),
+                                           ("roughness", "ND_image_float", rough, Sdf.ValueTypeNames.Float, "")):
+        img = UsdShade.Shader.Define(stage, f"/S/Looks/X/{name}_image")
+        img.CreateIdAttr(node)
+        f = img.CreateInput("file", Sdf.ValueTypeNames.Asset)
+        f.Set(Sdf.AssetPath("./" + file.split("/")[-1]))
+        if space:
+            f.GetAttr().SetColorSpace(space)
+        img.CreateInput("uaddressmode", Sdf.ValueTypeNames.String).Set("clamp")
+        surf.CreateInput(name, vtype).ConnectToSource(img.CreateOutput("out", vtype))
+    mat.CreateSurfaceOutput("mtlx").ConnectToSource(surf.CreateOutput("out", Sdf.ValueTypeNames.Token))
+    UsdShade.MaterialBindingAPI.Apply(stage.GetPrimAtPath("/S/Mesh")).Bind(mat)
+    stage.GetRootLayer().Save()
+    t_tex = write_texture(str(folder / "t.exr"), analytic(st, 0.5).astype(np.float32))
+    t = write_mesh_layer(str(folder / "t.usda"), points, counts, indices, similarity(base, -30, 0.6), None, "vertex", t_tex,
+                         root="T")
+    r = usdmorph.morph(s, t, str(tmp_path / "m.usdc"))
+    assert r.report["source"]["texture"]["decoded_as"] == "sRGB"
+    assert r.report["source"]["texture"]["wrap"] == ["clamp", "repeat"]
+    assert r.report["material_inputs"]["roughness"]["source"].endswith("r.exr (r)")
+    tri = triangulate(counts)
+    u_tri = r.shared_uv.corners()[tri.corners]
+    src_uv = similarity(base, 20, 0.7)
+    at_shared, at_src = interior_points(u_tri, src_uv[indices][tri.corners], 10000, seed=3)
+    assert psnr(bilinear(image_io.read_texture(r.textures[0]).pixels, at_shared), analytic(at_src)) > 40.0
+    got = image_io.read_texture(r.report["material_inputs"]["roughness"]["files"][0], data=True).pixels
+    assert psnr(bilinear(got, at_shared)[:, 0], field(at_src, 1)) > 60.0
+    assert morph_stage_errors(Usd.Stage.Open(str(tmp_path / "m.usdc")), points, points, 1, 48) == []

@@ -244,16 +244,28 @@ def _extract_packaged(resolved: str, scratch: str, origin: str, flag: str) -> st
     return path
 
 
+#: MaterialX image nodes read like a UsdUVTexture: id -> the output they stand for
+_MTLX_IMAGES = {"ND_image_color3": "rgb", "ND_image_color4": "rgb", "ND_image_vector3": "rgb", "ND_image_float": "r"}
+_MTLX_WRAPS = {"periodic": "repeat", "clamp": "clamp", "mirror": "mirror", "constant": "black"}
+_TEXTURE_IDS = ("UsdUVTexture", *_MTLX_IMAGES)
+
+
 def _surface_of(prim: Usd.Prim, where: str, flag: str):
+    """The bound material's UsdPreviewSurface (its universal outputs:surface), else its MaterialX
+    ND_UsdPreviewSurface_surfaceshader (outputs:mtlx:surface), whose inputs have the same names."""
     material, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()
     if not material:
         raise InputError(f"mesh {where} has no bound material to take a texture from; pass {flag} FILE.")
     surface = material.ComputeSurfaceSource()[0]
-    if not surface or surface.GetIdAttr().Get() != "UsdPreviewSurface":
-        raise InputError(
-            f"material <{material.GetPath()}> of mesh {where} has no UsdPreviewSurface on outputs:surface; pass {flag} FILE."
-        )
-    return surface
+    if surface and surface.GetIdAttr().Get() == "UsdPreviewSurface":
+        return surface
+    mtlx = material.ComputeSurfaceSource("mtlx")[0]
+    if mtlx and mtlx.GetIdAttr().Get() == "ND_UsdPreviewSurface_surfaceshader":
+        return mtlx
+    raise InputError(
+        f"material <{material.GetPath()}> of mesh {where} has no UsdPreviewSurface on outputs:surface and no "
+        f"ND_UsdPreviewSurface_surfaceshader on outputs:mtlx:surface; pass {flag} FILE."
+    )
 
 
 def _uv_texture(surface: UsdShade.Shader, name: str):
@@ -263,7 +275,11 @@ def _uv_texture(surface: UsdShade.Shader, name: str):
     sources = inp.GetConnectedSources()[0] if inp else []
     if not sources:
         return None, ""
-    return UsdShade.Shader(sources[0].source.GetPrim()), str(sources[0].sourceName)
+    shader = UsdShade.Shader(sources[0].source.GetPrim())
+    kind = shader.GetIdAttr().Get() if shader else None
+    if kind in _MTLX_IMAGES:  # a MaterialX image's one output stands for rgb or r
+        return shader, _MTLX_IMAGES[kind]
+    return shader, str(sources[0].sourceName)
 
 
 def _texture_ref(tex: UsdShade.Shader, where: str, flag: str, scratch: str | None) -> TextureRef:
@@ -292,10 +308,16 @@ def _texture_ref(tex: UsdShade.Shader, where: str, flag: str, scratch: str | Non
         return str(value) if value else default
 
     wrap = (_WRAPS.get(_get("wrapS", "useMetadata"), "repeat"), _WRAPS.get(_get("wrapT", "useMetadata"), "repeat"))
+    color_space = _get("sourceColorSpace", "auto")
+    if tex.GetIdAttr().Get() in _MTLX_IMAGES:  # MaterialX: address modes, and colorSpace metadata on the file
+        wrap = (_MTLX_WRAPS.get(_get("uaddressmode", "periodic"), "repeat"),
+                _MTLX_WRAPS.get(_get("vaddressmode", "periodic"), "repeat"))
+        declared = (file_input.GetAttr().GetColorSpace() or "").lower()
+        color_space = "sRGB" if "srgb" in declared else "raw"  # no colorspace: MaterialX transforms nothing
     if tiles:  # the tiles lie side by side: a lookup must not wrap into another tile
         wrap = ("clamp", "clamp")
     return TextureRef(resolved=resolved, authored=authored, origin=origin, wrap=wrap,
-                      color_space=_get("sourceColorSpace", "auto"), identifier=identifier, udim_tiles=tiles,
+                      color_space=color_space, identifier=identifier, udim_tiles=tiles,
                       fallback=_vec4(tex, "fallback", 0.0)[:3] + (_vec4(tex, "fallback", 1.0)[3],))
 
 
@@ -323,8 +345,9 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
     tex, _output = _uv_texture(surface, "diffuseColor")
     if tex is None:
         raise InputError(f"<{surface.GetPath()}.inputs:diffuseColor> of mesh {where} is not textured; pass {flag} FILE.")
-    if not tex or tex.GetIdAttr().Get() != "UsdUVTexture":
-        raise InputError(f"<{surface.GetPath()}.inputs:diffuseColor> of mesh {where} is not fed by a UsdUVTexture; pass {flag} FILE.")
+    if not tex or tex.GetIdAttr().Get() not in _TEXTURE_IDS:
+        raise InputError(f"<{surface.GetPath()}.inputs:diffuseColor> of mesh {where} is not fed by a UsdUVTexture "
+                         f"or a MaterialX image; pass {flag} FILE.")
     ref = _texture_ref(tex, where, flag, scratch)
     # the material's opacity comes from this texture's alpha: the morph's opacity will too
     opacity_tex, output = _uv_texture(surface, "opacity")
@@ -364,9 +387,9 @@ def read_material_inputs(prim: Usd.Prim, where: str, role: str, scratch: str | N
             continue
         tex, output = _uv_texture(surface, name)
         if tex is not None:
-            if not tex or tex.GetIdAttr().Get() != "UsdUVTexture":
+            if not tex or tex.GetIdAttr().Get() not in _TEXTURE_IDS:
                 raise InputError(f"<{surface.GetPath()}.inputs:{name}> of mesh {where} is fed by "
-                                 f"{tex.GetIdAttr().Get() if tex else 'nothing valid'}, not a UsdUVTexture; "
+                                 f"{tex.GetIdAttr().Get() if tex else 'nothing valid'}, not a UsdUVTexture or MaterialX image; "
                                  "bake it to a texture first.")
             if name == "opacity" and diffuse_tex is not None and tex.GetPrim() == diffuse_tex.GetPrim():
                 continue  # the colour texture's alpha
