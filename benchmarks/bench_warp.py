@@ -5,7 +5,8 @@ Run by hand (not in CI):
         [--blender-python PATH] [--skimage]
 Peers (benchmark-only): pip install -e ".[bench]" (opencv-python-headless, scikit-image); for
 Blender, a separate Python 3.11 environment with ``pip install bpy==4.2.0``, passed as
---blender-python (bpy pins its own numpy, so it does not share usdmorph's environment).
+--blender-python (the 1.4 GB bpy wheel bundles Blender's own USD and OpenImageIO libraries, so it
+runs in its own environment and process, never beside usd-core's).
 
 A bumpy sheet whose shared map is its own map turned 33 degrees (equal resolution: the
 Jacobian is a rotation), cut into 2 * cells² triangles (16, 64, 256 -> 512, 8k, 131k); the
