@@ -44,7 +44,8 @@ def _pair(tmp_path, size=128, n=10):
     rough_t = tex("rough_t.exr", field(st, 3)[..., None])
     emit_s = tex("emit.png", analytic(st, 0.7) * 0.8)
     src_inputs = {"occlusion": (orm, "r"), "roughness": (orm, "g"), "metallic": (orm, "b", (0.5, 0.5, 0.5, 1), (0.25, 0.25, 0.25, 0)),
-                  "emissiveColor": (emit_s, "rgb"), "clearcoat": 0.3, "ior": 1.4}
+                  "emissiveColor": (emit_s, "rgb"), "clearcoat": 0.3, "ior": 1.4,
+                  "displacement": (orm, "r", (0.2, 1, 1, 1), (-0.1, 0, 0, 0))}  # signed: [-0.08, 0.08]
     tgt_inputs = {"roughness": (rough_t, "r"), "metallic": 0.9, "clearcoat": 0.7}
     s = write_mesh_layer(str(folder / "s.usda"), points, counts, indices, src_uv, None, "vertex", colour_s, root="S",
                          inputs=src_inputs)
@@ -58,7 +59,7 @@ def test_every_input_of_the_material_is_morphed(tmp_path):
     out = tmp_path / "m.usdc"
     r = usdmorph.morph(s, t, str(out), frames=(1, 48))
     inputs = r.report["material_inputs"]
-    assert set(inputs) == {"emissiveColor", "metallic", "roughness", "clearcoat", "occlusion", "ior"}
+    assert set(inputs) == {"emissiveColor", "metallic", "roughness", "clearcoat", "occlusion", "ior", "displacement"}
     assert inputs["metallic"]["target"] == "constant 0.9" and inputs["clearcoat"]["files"] == []
     stage = Usd.Stage.Open(str(out))
     assert morph_stage_errors(stage, points, points, 1, 48) == []
@@ -91,7 +92,7 @@ def test_every_input_of_the_material_is_morphed(tmp_path):
     _s, at_tgt = interior_points(u_tri, tgt_uv[indices][tri.corners], 20000, seed=7)
     files = {name: inputs[name]["files"] for name in inputs}
     for name, want in (("occlusion", field(at_src, 0)), ("roughness", field(at_src, 1)),
-                       ("metallic", field(at_src, 2) * 0.5 + 0.25)):
+                       ("metallic", field(at_src, 2) * 0.5 + 0.25), ("displacement", field(at_src, 0) * 0.2 - 0.1)):
         got = image_io.read_texture(files[name][0], data=True).pixels
         assert got.shape[2] == 1
         assert psnr(bilinear(got, at_shared)[:, 0], want) > 60.0, name

@@ -57,7 +57,6 @@ class TextureRef:
 #: UsdPreviewSurface inputs morphed besides diffuseColor: name -> (kind, MaterialX type, the
 #: spec's default). "colour" inputs are colour-managed like diffuseColor; "data" never are;
 #: "normal" is a tangent-space normal map, turned with the shared map's tangent frames.
-#: displacement is not among them yet.
 SURFACE_INPUTS = {
     "normal": ("normal", "vector3", (0.0, 0.0, 1.0)),
     "emissiveColor": ("colour", "color3", (0.0, 0.0, 0.0)),
@@ -69,6 +68,7 @@ SURFACE_INPUTS = {
     "opacity": ("data", "float", 1.0),
     "occlusion": ("data", "float", 1.0),
     "ior": ("data", "float", 1.5),
+    "displacement": ("data", "float", 0.0),  # signed: warped without the clamp at 0
 }
 
 

@@ -375,11 +375,6 @@ def read_material_inputs(prim: Usd.Prim, where: str, role: str, scratch: str | N
     except InputError:
         return ()
     diffuse_tex, _ = _uv_texture(surface, "diffuseColor")
-    for name in ("displacement",):
-        inp = surface.GetInput(name)
-        if notes is not None and inp and (inp.HasConnectedSource() or inp.GetAttr().HasAuthoredValue()):
-            notes.append(f"<{surface.GetPath()}.inputs:{name}> of mesh {where} is not morphed yet: "
-                         f"the morph's material leaves {name} unset")
     out = []
     for name, (_kind, mx_type, _default) in SURFACE_INPUTS.items():
         inp = surface.GetInput(name)
