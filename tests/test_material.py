@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import OpenImageIO as oiio
+import pytest
 from builders import analytic, grid_mesh, similarity, write_mesh_layer, write_texture
 from fidelity import bilinear, interior_points, psnr
-from pxr import Usd, UsdShade
+from pxr import Sdf, Usd, UsdShade
 from stage_checks import materialx_errors, morph_stage_errors, validation_errors
 
 import usdmorph
@@ -117,21 +118,11 @@ def test_an_input_fed_by_something_else_is_refused(tmp_path):
     surf = UsdShade.Shader(stage.GetPrimAtPath("/S/Looks/M/Surface"))
     other = UsdShade.Shader.Define(stage, "/S/Looks/M/Noise")
     other.CreateIdAttr("UsdPrimvarReader_float")
-    surf.GetInput("roughness").ConnectToSource(other.CreateOutput("result", Sdf_float()))
+    surf.GetInput("roughness").ConnectToSource(other.CreateOutput("result", Sdf.ValueTypeNames.Float))
     stage.GetRootLayer().Save()
-    try:
+    with pytest.raises(InputError, match=r"inputs:roughness.*bake it to a texture"):
         usdmorph.morph(s, t, str(tmp_path / "x.usdc"))
-    except InputError as exc:
-        assert "inputs:roughness" in str(exc) and "bake it to a texture" in str(exc)
-    else:
-        raise AssertionError("accepted a roughness from a primvar reader")
     assert not (tmp_path / "x.usdc").exists()
-
-
-def Sdf_float():
-    from pxr import Sdf
-
-    return Sdf.ValueTypeNames.Float
 
 
 def test_debug_images_show_each_warped_input(tmp_path):
@@ -166,7 +157,6 @@ def test_spot_roughness_from_its_texture_follows_the_surface(tmp_path):
     import os
     import sys
 
-    import pytest
     from conftest import ASSETS, ROOT
 
     if not os.path.isdir(ASSETS):
@@ -218,8 +208,6 @@ def test_a_materialx_only_source_is_read(tmp_path):
     """A source whose material has only a MaterialX network (ND_UsdPreviewSurface_surfaceshader
     fed by ND_image_color3 with colorSpace srgb_texture and ND_image_float): its colour and its
     roughness are morphed like a UsdPreviewSurface's."""
-    from pxr import Sdf
-
     points, counts, indices, base = grid_mesh(6, 6)
     st = _st(64)
     folder = tmp_path / "in"

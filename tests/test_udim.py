@@ -4,6 +4,7 @@ texture's fallback, the shared map over the whole tile range (issue 6, section 3
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from builders import analytic, grid_mesh, write_mesh_layer, write_texture
 from fidelity import bilinear, interior_points, psnr
 from pxr import Gf, Sdf, Usd, UsdShade
@@ -81,9 +82,6 @@ def test_no_tile_at_all_is_an_error_naming_the_path(tmp_path):
                          str(folder / "none.<UDIM>.exr"), root="S")
     t_tex = write_texture(str(folder / "t.exr"), np.full((8, 8, 3), 0.5, np.float32))
     t = write_mesh_layer(str(folder / "t.usda"), points, counts, indices, base, None, "vertex", t_tex, root="T")
-    try:
+    with pytest.raises(InputNotFoundError, match=r"none\.<UDIM>\.exr.*1001-1100"):
         usdmorph.morph(s, t, str(tmp_path / "m.usdc"))
-    except InputNotFoundError as exc:
-        assert "none.<UDIM>.exr" in str(exc) and "1001-1100" in str(exc)
-    else:
-        raise AssertionError("a UDIM path without tiles was accepted")
+    assert not (tmp_path / "m.usdc").exists()

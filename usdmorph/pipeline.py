@@ -126,7 +126,9 @@ def _read_colour(ref, tri_st: np.ndarray) -> tuple[Image, tuple[int, int], tuple
     return img, (1, 1), (img.width, img.height)
 
 
-def _atlas_side(tile: tuple[int, int], grid: tuple[int, int], ref) -> int:
+def _atlas_side(tile: tuple[int, int], ref) -> int:
+    """The shared atlas's side for one input: its texture's, or for UDIM one tile's side times
+    ceil(sqrt(tiles)), so the atlas holds about as many texels as the tiles."""
     if not ref.udim_tiles:
         return max(tile)
     return int(min(MAX_TEXTURE_SIZE, max(tile) * int(np.ceil(np.sqrt(len(ref.udim_tiles))))))
@@ -263,9 +265,9 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], force)
 
     with timer.step("read_textures", "decoding textures"):
-        tri_corners = triangulate(src.face_counts).corners
+        tris = triangulate(src.face_counts)  # also which UDIM tiles the UVs use
         (src_img, src_grid, src_tile), (tgt_img, tgt_grid, tgt_tile) = (
-            _read_colour(mesh.texture, mesh.uv.corners()[tri_corners]) for mesh in (src, tgt))
+            _read_colour(mesh.texture, mesh.uv.corners()[tris.corners]) for mesh in (src, tgt))
         grids = {"source": np.array(src_grid, dtype=np.float64), "target": np.array(tgt_grid, dtype=np.float64)}
         if half is None:  # half floats unless an input holds more precision than they keep
             half = image_io.fits_half(src_img) and image_io.fits_half(tgt_img)
@@ -279,9 +281,8 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     opacity = channels.has_alpha(layout) and (src.texture.opacity_from_alpha or tgt.texture.opacity_from_alpha)
 
     # a UDIM input's tiles share one atlas: as many texels as they hold, rounded up to a square
-    size = texture_size or max(_atlas_side(src_tile, src_grid, src.texture), _atlas_side(tgt_tile, tgt_grid, tgt.texture))
+    size = texture_size or max(_atlas_side(src_tile, src.texture), _atlas_side(tgt_tile, tgt.texture))
     with timer.step("shared_uv", f"building the shared UV map ({uv_method}, blend {uv_blend:g})"):
-        tris = triangulate(src.face_counts)
         shared = build_shared_map(src.uv, tgt.uv, tris, src.points, tgt.points, src.face_indices, method=uv_method,
                                   blend=uv_blend, size=size, padding=padding,
                                   input_sizes=(src_tile, tgt_tile))
