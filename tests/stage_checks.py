@@ -77,6 +77,26 @@ def _source_of(inp):
     return (UsdShade.Shader(sources[0].source.GetPrim()), sources[0].sourceName) if sources else (None, None)
 
 
+def tile_images(node) -> list:
+    """The ND_image_* nodes an input reads: [(None, image)] for one file, or for a UDIM set
+    [(tile, image)] through the ND_add_* chain, each image reading at st - (u, v) of its tile
+    with "constant" addressing (``usd_shade._mtlx_image``); [] when the network is not that."""
+    if node is None:
+        return []
+    sid = node.GetIdAttr().Get()
+    if sid.startswith("ND_add_"):
+        parts = [tile_images(_source_of(node.GetInput(n))[0]) for n in ("in1", "in2")]
+        return parts[0] + parts[1] if all(parts) and all(t is not None for p in parts for t, _ in p) else []
+    if not sid.startswith("ND_image_"):
+        return []
+    shift, _ = _source_of(node.GetInput("texcoord"))
+    if shift is None or shift.GetIdAttr().Get() != "ND_subtract_vector2":
+        return [(None, node)]
+    u, v = shift.GetInput("in2").Get()
+    constant = all(node.GetInput(m) and node.GetInput(m).Get() == "constant" for m in ("uaddressmode", "vaddressmode"))
+    return [(1001 + int(u) + 10 * int(v), node)] if constant and u == int(u) and v == int(v) else []
+
+
 def morph_stage_errors(stage: Usd.Stage, source_points, target_points, start: float, end: float, keys: int = 5) -> list[str]:
     """Every point of the output stage's contract (issue 2, section 6) as a list of problems."""
     import numpy as np
@@ -129,12 +149,15 @@ def morph_stage_errors(stage: Usd.Stage, source_points, target_points, start: fl
     if mix is not None:
         bg, _ = _source_of(mix.GetInput("bg"))
         fg, _ = _source_of(mix.GetInput("fg"))
-        for image, name in ((bg, "source_warped.exr"), (fg, "target_warped.exr")):
-            need(image is not None and image.GetIdAttr().Get() == f"ND_image_{kind}", f"mix inputs are not ND_image_{kind}")
-            if image is not None:
+        for node, name in ((bg, "source_warped.exr"), (fg, "target_warped.exr")):
+            tiles = tile_images(node)
+            need(bool(tiles), f"mix input for {name} is missing")
+            for tile, image in tiles:
+                want = name if tile is None else name.replace(".exr", f".{tile}.exr")
+                need(image.GetIdAttr().Get() == f"ND_image_{kind}", f"mix inputs are not ND_image_{kind}")
                 f = image.GetInput("file").GetAttr()
-                need(f.Get().path.endswith(name) and f.Get().resolvedPath, f"{name} not referenced or not found")
-                need(bool(f.GetColorSpace()), f"no colorSpace on {name}")
+                need(f.Get().path.endswith(want) and f.Get().resolvedPath, f"{want} not referenced or not found")
+                need(bool(f.GetColorSpace()), f"no colorSpace on {want}")
         w = mix.GetInput("mix")
         weight_attr = w.GetAttr() if w.GetAttr().GetNumTimeSamples() else material.GetInput("morph_mix").GetAttr()
         values = [weight_attr.Get(t) for t in np.linspace(start, end, 17)]
@@ -150,6 +173,9 @@ def morph_stage_errors(stage: Usd.Stage, source_points, target_points, start: fl
                  "fallback opacity is not the texture's a")
         if tex is not None:
             need(len(tex.GetInput("file").GetAttr().GetTimeSamples()) == keys, "fallback key count")
+            udim = any(t is not None for t, _ in tile_images(bg)) if mix is not None else False
+            first = tex.GetInput("file").GetAttr().Get(start)
+            need(first is not None and ("<UDIM>" in first.path) == udim, "fallback file is not the <UDIM> set")
             need(tex.GetInput("sourceColorSpace").Get() == "raw", "fallback sourceColorSpace")
             reader, _ = _source_of(tex.GetInput("st"))
             need(reader is not None and reader.GetIdAttr().Get() == "UsdPrimvarReader_float2", "fallback st reader")

@@ -256,3 +256,15 @@ def test_padding_sets_the_gap_between_charts(tmp_path, samples, capsys):
     code, _o, err = run([*_box(samples), "-o", tmp_path / "n.usdc", "--padding", "-3"], capsys)
     assert code != 0 and "--padding -3 must lie in [0, 1024]" in err and "Traceback" not in err
     assert not (tmp_path / "n.usdc").exists()
+
+
+def test_udim_out_writes_tiles_from_the_command_line(tmp_path, samples, capsys):
+    report = tmp_path / "r.json"
+    code, _o, err = run([*_box(samples), "-o", tmp_path / "m.usdc", "--udim-out", "--udim-tiles", "2",
+                         "--texture-size", "64", "--report", report], capsys)
+    assert code == 0, err
+    rep = json.loads(report.read_text())
+    assert rep["udim_tiles"] and set(rep["udim_tiles"]) <= {1001, 1002}
+    assert all(".10" in os.path.basename(f) for f in rep["textures"])
+    code, _o, err = run([*_box(samples), "-o", tmp_path / "n.usdc", "--udim-tiles", "2"], capsys)
+    assert code == 64 and "--udim-tiles needs --udim-out" in err and "Traceback" not in err

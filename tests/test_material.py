@@ -248,3 +248,61 @@ def test_a_materialx_only_source_is_read(tmp_path):
     got = image_io.read_texture(r.report["material_inputs"]["roughness"]["files"][0], data=True).pixels
     assert psnr(bilinear(got, at_shared)[:, 0], field(at_src, 1)) > 60.0
     assert morph_stage_errors(Usd.Stage.Open(str(tmp_path / "m.usdc")), points, points, 1, 48) == []
+
+
+@pytest.mark.parametrize("surface_id", ["ND_standard_surface_surfaceshader", "ND_open_pbr_surface_surfaceshader"])
+def test_a_physically_based_materialx_source_is_read(tmp_path, caplog, surface_id):
+    """standard_surface / open_pbr_surface: base_color times its weight, specular_roughness and
+    a tangent-space normal map behind ND_normalmap are read like UsdPreviewSurface's
+    diffuseColor, roughness and normal; inputs with no counterpart are logged."""
+    standard = surface_id.startswith("ND_standard")
+    points, counts, indices, base = grid_mesh(6, 6)
+    st = _st(64)
+    folder = tmp_path / "in"
+    folder.mkdir()
+    colour = write_texture(str(folder / "c.exr"), analytic(st).astype(np.float32))
+    rough = write_texture(str(folder / "r.exr"), field(st, 1)[..., None].astype(np.float32))
+    flat = write_texture(str(folder / "n.exr"), np.broadcast_to(np.float32([0.5, 0.5, 1.0]), (64, 64, 3)).copy())
+    s = write_mesh_layer(str(folder / "s.usda"), points, counts, indices, base * 0.8 + 0.1, None, "vertex", None, root="S")
+    stage = Usd.Stage.Open(s)
+    mat = UsdShade.Material.Define(stage, "/S/Looks/X")
+    surf = UsdShade.Shader.Define(stage, "/S/Looks/X/Surface")
+    surf.CreateIdAttr(surface_id)
+    names = ("base_color", "specular_roughness", "normal" if standard else "geometry_normal")
+    for name, node, file, vtype in ((names[0], "ND_image_color3", colour, Sdf.ValueTypeNames.Color3f),
+                                    (names[1], "ND_image_float", rough, Sdf.ValueTypeNames.Float),
+                                    (names[2], "ND_image_vector3", flat, Sdf.ValueTypeNames.Vector3f)):
+        img = UsdShade.Shader.Define(stage, f"/S/Looks/X/{name}_image")
+        img.CreateIdAttr(node)
+        img.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath("./" + file.split("/")[-1]))
+        out = img.CreateOutput("out", vtype)
+        if node == "ND_image_vector3":  # tangent space, decoded by the normal map node
+            nmap = UsdShade.Shader.Define(stage, "/S/Looks/X/normalmap")
+            nmap.CreateIdAttr("ND_normalmap_float")
+            nmap.CreateInput("in", vtype).ConnectToSource(out)
+            out = nmap.CreateOutput("out", vtype)
+        surf.CreateInput(name, vtype).ConnectToSource(out)
+    if standard:
+        surf.CreateInput("base", Sdf.ValueTypeNames.Float).Set(0.5)
+        surf.CreateInput("sheen", Sdf.ValueTypeNames.Float).Set(0.3)  # no UsdPreviewSurface counterpart
+    else:  # base_weight left at its default, 1
+        surf.CreateInput("fuzz_weight", Sdf.ValueTypeNames.Float).Set(0.3)
+    mat.CreateSurfaceOutput("mtlx").ConnectToSource(surf.CreateOutput("out", Sdf.ValueTypeNames.Token))
+    UsdShade.MaterialBindingAPI.Apply(stage.GetPrimAtPath("/S/Mesh")).Bind(mat)
+    stage.GetRootLayer().Save()
+    t_tex = write_texture(str(folder / "t.exr"), analytic(st, 0.5).astype(np.float32))
+    t = write_mesh_layer(str(folder / "t.usda"), points, counts, indices, base * 0.7 + 0.2, None, "vertex", t_tex, root="T")
+    with caplog.at_level("WARNING", logger="usdmorph"):
+        r = usdmorph.morph(s, t, str(tmp_path / "m.usdc"))
+    assert ("sheen" if standard else "fuzz_weight") in caplog.text and "not carried" in caplog.text
+    tri = triangulate(counts)
+    u_tri = r.shared_uv.corners()[tri.corners]
+    at_shared, at_src = interior_points(u_tri, (base * 0.8 + 0.1)[indices][tri.corners], 10000, seed=4)
+    weight = 0.5 if standard else 1.0
+    assert psnr(bilinear(image_io.read_texture(r.textures[0]).pixels, at_shared), weight * analytic(at_src)) > 60.0
+    inputs = r.report["material_inputs"]
+    got = image_io.read_texture(inputs["roughness"]["files"][0], data=True).pixels
+    assert psnr(bilinear(got, at_shared)[:, 0], field(at_src, 1)) > 60.0
+    normal = image_io.read_texture(inputs["normal"]["files"][0], data=True).pixels
+    np.testing.assert_allclose(bilinear(normal, at_shared), np.broadcast_to([0, 0, 1], (len(at_shared), 3)), atol=1e-3)
+    assert morph_stage_errors(Usd.Stage.Open(str(tmp_path / "m.usdc")), points, points, 1, 48) == []

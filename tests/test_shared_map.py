@@ -344,3 +344,30 @@ def test_faces_whose_uv_indices_say_no_value_are_refused_with_the_prim_named(tmp
     assert err.value.exit_code == 65
     assert "</Tgt/Mesh>" in err.value.message and "indices[8] = -1" in err.value.message
     assert not (tmp_path / "m.usdc").exists()
+
+
+@pytest.mark.parametrize("tiles", [1, 3, 12])
+def test_udim_packing_keeps_charts_whole_inside_tiles(tiles):
+    """Packed into UDIM tiles: every chart lies inside one tile, no more tiles than asked, no
+    overlap or fold, and more tiles hold more texels per unit of surface (up to the point
+    where the longest chart fills a tile)."""
+    from usdmorph.udim import tiles_used
+
+    case = uv_cases.differently_cut()
+    one = build_shared_map(case.source, case.target, case.tris, case.points, case.points, case.indices, size=512)
+    sh = build_shared_map(case.source, case.target, case.tris, case.points, case.points, case.indices, size=512,
+                          tiles=tiles)
+    tri = sh.corners()[case.tris.corners]
+    count, labels = chart_labels(sh.corner_index[case.tris.corners])
+    tile_of = np.floor(tri.mean(axis=1))
+    for c in range(count):
+        mine = tri[labels == c].reshape(-1, 2)
+        lo = tile_of[labels == c][0]
+        assert np.all(mine >= lo - 1e-9) and np.all(mine <= lo + 1 + 1e-9), f"chart {c} leaves its tile"
+    used = tiles_used(tri)
+    assert 1 <= len(used) <= tiles and set(used) <= set(range(1001, 1001 + tiles))
+    q, q1 = sh.quality, one.quality
+    assert q["overlap"] == 0.0 and q["flipped_triangles"] == 0
+    dens = q["inputs"]["source"]["texel_density_retained"]["mean"]
+    dens1 = q1["inputs"]["source"]["texel_density_retained"]["mean"]
+    assert dens >= 0.9 * dens1 if tiles == 1 else dens > 1.3 * dens1

@@ -48,6 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--padding", type=int, metavar="TEXELS",
                    help="gap between charts in the warped textures (default: max(4, size/256)); the two sides of a seam "
                    "agree at MIP level k when it is at least 3 x 2^k")
+    g.add_argument("--udim-out", action="store_true",
+                   help="write UDIM tiles (<stem>.1001.exr ...) instead of one atlas: charts packed whole into as many tiles "
+                   "as the inputs have, each the inputs' tile size (--texture-size sets it); needs --uv-method arap")
+    g.add_argument("--udim-tiles", type=int, metavar="N", help="with --udim-out: pack into at most N tiles (1-100)")
     g.add_argument("--filter", default="bicubic", choices=["bicubic", "lanczos3", "bilinear", "nearest"],
                    help="texture lookup: bicubic (Catmull-Rom, default), lanczos3, bilinear, or nearest (the thesis's copy); "
                    "all but nearest are supersampled where the shared map shrinks the texture")
@@ -113,6 +117,7 @@ def main(argv: list[str] | None = None) -> int:
             uv_primvar=args.uv_primvar, source_texture=args.source_texture, target_texture=args.target_texture,
             source_colorspace=args.source_colorspace, target_colorspace=args.target_colorspace,
             uv_method=args.uv_method, uv_blend=args.uv_blend, texture_size=args.texture_size, padding=args.padding,
+            udim_out=args.udim_out, udim_tiles=args.udim_tiles,
             frames=args.frames, fps=args.fps, fallback_keys=args.fallback_keys,
             material_interface=args.material_interface, filter=args.filter, half=args.half,
             compression=args.compression, tiled=args.tiled, working_space=args.working_space,

@@ -48,6 +48,7 @@ class TextureRef:
     opacity_from_alpha: bool = False
     udim_tiles: tuple[tuple[int, str], ...] = ()  # (tile number, file) when the path holds <UDIM>
     fallback: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)  # the UsdUVTexture's, for missing tiles
+    weight: float = 1.0  # the colour times this: standard_surface's base, open_pbr_surface's base_weight
 
     @property
     def name(self) -> str:

@@ -180,35 +180,42 @@ def _proxies(own, boxed: np.ndarray, n_pieces: int):
             np.concatenate(out_pt_piece))
 
 
-def _xatlas(pts: np.ndarray, tri: np.ndarray, tri_piece: np.ndarray, size: int, want: int):
-    """Pack with xatlas: (placed points in atlas texels (p, 2), (w, h), padding in output
-    texels). One atlas that grows as needed (resolution 0), at a scale that makes it about
-    ``resolution`` texels wide, so the unit square is used whole and no chart is shrunk."""
+def _run_xatlas(uv32, idx, mats, tpu: float, res: int, pad: int):
     import xatlas
 
+    atlas = xatlas.Atlas()
+    atlas.add_uv_mesh(uv32, idx, mats)
+    options = xatlas.PackOptions()
+    options.resolution = res
+    options.padding = pad
+    options.bilinear = True
+    options.texels_per_unit = tpu
+    atlas.generate(xatlas.ChartOptions(), options)
+    return atlas
+
+
+def _xatlas(pts: np.ndarray, tri: np.ndarray, tri_piece: np.ndarray, size: int, want: int, tiles: int = 0):
+    """Pack with xatlas: (placed points in atlas texels (p, 2), (w, h), padding in output
+    texels). One atlas that grows as needed (resolution 0), at a scale that makes it about
+    ``resolution`` texels wide, so the unit square is used whole and no chart is shrunk.
+
+    With ``tiles`` (UDIM output), xatlas packs fixed atlases of ``resolution``² instead, one per
+    tile, at the largest scale that needs no more than ``tiles`` of them; atlas a is placed at
+    UDIM tile 1001 + a (a % 10 columns, a // 10 rows), so no chart crosses a tile's edge."""
     uv32 = np.ascontiguousarray(pts, dtype=np.float32)
     idx = np.ascontiguousarray(tri, dtype=np.uint32)
     mats = np.ascontiguousarray(tri_piece.astype(np.uint32).reshape(-1, 1))
     resolution = min(size, PACK_RESOLUTION)
     pad = max(1, math.ceil(want * resolution / size))
-
-    def run(tpu: float, res: int):
-        atlas = xatlas.Atlas()
-        atlas.add_uv_mesh(uv32, idx, mats)
-        options = xatlas.PackOptions()
-        options.resolution = res
-        options.padding = pad
-        options.bilinear = True
-        options.texels_per_unit = tpu
-        atlas.generate(xatlas.ChartOptions(), options)
-        return atlas
+    area = float(np.abs(signed_areas(pts[tri])).sum())
+    if tiles:
+        return _xatlas_tiles(uv32, idx, mats, area, resolution, pad, size, tiles)
 
     # a first scale from the charts' area at a typical packing efficiency, then corrected once
     # or twice from the atlas xatlas made (each run costs about a quarter second at 100k faces)
-    area = float(np.abs(signed_areas(pts[tri])).sum())
     tpu = resolution * math.sqrt(0.6 / area) if area > 0 else 1.0
     for _attempt in range(8):
-        atlas = run(tpu, 0)
+        atlas = _run_xatlas(uv32, idx, mats, tpu, 0, pad)
         w, h = int(atlas.width), int(atlas.height)
         # xatlas's atlas grows in steps, not in proportion: within 85-103 % of the size is kept
         if max(w, h) > 1.03 * resolution or max(w, h) < 0.85 * resolution:
@@ -225,9 +232,68 @@ def _xatlas(pts: np.ndarray, tri: np.ndarray, tri_piece: np.ndarray, size: int, 
     return placed, (w, h), pad * size / max(w, h)
 
 
+#: xatlas runs spent looking for the largest scale that fits the UDIM tiles
+TILE_SEARCH_RUNS = 10
+
+
+def _longest_piece(pts: np.ndarray, tri: np.ndarray, tri_piece: np.ndarray) -> float:
+    """The largest side of any piece's bounding box along the piece's principal axes (how
+    xatlas turns a chart before placing it), in the units of ``pts``."""
+    n = int(tri_piece.max(initial=0)) + 1
+    piece = np.repeat(tri_piece, 3)
+    p = pts[tri.reshape(-1)]
+    cnt = np.maximum(np.bincount(piece, minlength=n), 1)
+    mean = np.stack([np.bincount(piece, weights=p[:, i], minlength=n) for i in (0, 1)], axis=1) / cnt[:, None]
+    d = p - mean[piece]
+    sxx, syy, sxy = (np.bincount(piece, weights=w, minlength=n) for w in (d[:, 0] ** 2, d[:, 1] ** 2, d[:, 0] * d[:, 1]))
+    angle = 0.5 * np.arctan2(2 * sxy, sxx - syy)  # the principal axis of each piece
+    c, s = np.cos(angle)[piece], np.sin(angle)[piece]
+    along = np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
+    lo = np.full((n, 2), np.inf)
+    hi = np.full((n, 2), -np.inf)
+    np.minimum.at(lo, piece, along)
+    np.maximum.at(hi, piece, along)
+    return float(np.max(hi - lo, initial=0.0))
+
+
+def _xatlas_tiles(uv32, idx, mats, area: float, res: int, pad: int, size: int, tiles: int):
+    """Fixed ``res``² atlases, at most ``tiles`` of them, at the largest scale found by
+    bisection (``_xatlas``). The scale never exceeds the one at which the largest piece's
+    bounding box fills a tile: xatlas would shrink that piece alone to fit."""
+    extent = _longest_piece(uv32.astype(np.float64), idx, mats.reshape(-1))
+    lo, hi = 0.0, (res - 2 * pad - 2) / extent if extent > 0 else math.inf
+    tpu = min(res * math.sqrt(0.6 * tiles / area) if area > 0 else 1.0, hi)
+    fits = None  # the atlas of the largest scale that needed no more than ``tiles`` atlases
+    for _run in range(TILE_SEARCH_RUNS):
+        atlas = _run_xatlas(uv32, idx, mats, tpu, res, pad)
+        if atlas.atlas_count <= tiles:
+            lo, fits = tpu, atlas
+        else:
+            hi = tpu
+        if fits is not None and hi <= 1.03 * lo:
+            break
+        tpu = math.sqrt(lo * hi) if lo > 0 and math.isfinite(hi) else tpu * (1.3 if lo > 0 else 0.7)
+    while fits is None:  # still too many tiles: shrink until it fits
+        tpu *= 0.7
+        atlas = _run_xatlas(uv32, idx, mats, tpu, res, pad)
+        fits = atlas if atlas.atlas_count <= tiles else None
+    atlas = fits
+    vmap, index, uv = atlas.get_mesh(0)
+    which, _chart = atlas.get_mesh_vertex_assignment(0)
+    if len(index) != len(idx) or atlas.atlas_count > min(tiles, 100):
+        raise RuntimeError(f"xatlas returned {len(index)} of {len(idx)} triangles in {atlas.atlas_count} atlases")
+    which = which.astype(np.int64)
+    corner = np.stack([which % 10, which // 10], axis=1).astype(np.float64)
+    placed = np.zeros((len(uv32), 2))
+    placed[vmap.astype(np.int64)] = (uv.astype(np.float64) + corner) * res
+    return placed, (res, res), pad * size / res
+
+
 def pack(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation, labels: np.ndarray, count: int,
-         shares: np.ndarray, size: int, padding: int | None = None) -> Packing:
-    """Scale each chart to its share, pack with xatlas, fit into [0, 1]² (module docstring).
+         shares: np.ndarray, size: int, padding: int | None = None, tiles: int = 0) -> Packing:
+    """Scale each chart to its share, pack with xatlas, fit into [0, 1]² (module docstring),
+    or with ``tiles`` into UDIM tiles 1001.. of ``size``² texels each, no chart crossing a
+    tile's edge (st in [u, u + 1] x [v, v + 1] for tile 1001 + u + 10 v).
 
     ``values`` (k, 2): every chart laid out in its own frame (they may overlap each other);
     ``corner_index`` (c,): the value of each face-vertex corner; ``labels`` (t,): the chart of
@@ -268,7 +334,7 @@ def pack(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation, labe
         hull = np.zeros(n_pieces, dtype=bool)
         for _pass in range(3):
             proxy = _proxies(own, hull, n_pieces)
-            placed, (w, h), gap = _xatlas(proxy[0], proxy[1], proxy[2], size, want)
+            placed, (w, h), gap = _xatlas(proxy[0], proxy[1], proxy[2], size, want, tiles)
             ca, cb, m, own_m = _placement(proxy[0], placed, proxy[3], n_pieces)
             g = proxy[3]
             fitted = np.einsum("nij,nj->ni", own_m[g], proxy[0] - ca[g]) + cb[g]
@@ -288,11 +354,13 @@ def pack(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation, labe
         common, own_scale = np.sqrt(np.abs(np.linalg.det(m))), np.sqrt(np.abs(np.linalg.det(own_m)))
         m = np.where((own_scale < common)[:, None, None], own_m, m)
         out = (np.einsum("nij,nj->ni", m[p], points - ca[p]) + cb[p]) / max(w, h)
-        # xatlas may leave a sub-texel piece hanging over the atlas edge: nudge it inside
+        # xatlas may leave a sub-texel piece hanging over the atlas (tile) edge: nudge it inside
+        tile = np.floor(cb / max(w, h)) if tiles else np.zeros((n_pieces, 2))
         lo = np.full((n_pieces, 2), np.inf)
         hi = np.full((n_pieces, 2), -np.inf)
         np.minimum.at(lo, p, out)
         np.maximum.at(hi, p, out)
+        lo, hi = lo - tile, hi - tile
         out += (np.maximum(0.0, -lo) - np.maximum(0.0, hi - 1.0))[p]
         atlas_size = (w, h)
     # what has no place: the centre of the first texel

@@ -21,7 +21,7 @@ from .isolate import DEFAULT_TIMEOUT_S, run_isolated
 from .model import Image, MeshData, SharedUV
 from .pictures import draw_uv_layout, side_by_side
 from .material import morph_channels
-from .udim import read_mosaic, tiles_used
+from .udim import TILE_TOKEN, read_mosaic, tile_files, tiles_used, udim_layout
 from .usd_shade import InputShading, ShadingPlan, fallback_key_times
 from .usd_write import StagePlan, write_stage
 from .verify import verify_staged
@@ -121,9 +121,14 @@ def _read_colour(ref, tri_st: np.ndarray) -> tuple[Image, tuple[int, int], tuple
         if mosaic.missing:
             log.warning("UDIM tiles %s of %s do not exist: they read as the texture's fallback %s",
                         ", ".join(map(str, mosaic.missing)), ref.origin, tuple(round(v, 4) for v in ref.fallback))
-        return mosaic.image, (mosaic.columns, mosaic.rows), mosaic.tile_size
-    img = image_io.read_texture(ref.resolved, ref.origin, ref.color_space)
-    return img, (1, 1), (img.width, img.height)
+        img, grid, tile = mosaic.image, (mosaic.columns, mosaic.rows), mosaic.tile_size
+    else:
+        img = image_io.read_texture(ref.resolved, ref.origin, ref.color_space)
+        grid, tile = (1, 1), (img.width, img.height)
+    if ref.weight != 1.0:  # standard_surface's base, open_pbr_surface's base_weight: colour, not alpha
+        colour = 1 if img.channels.startswith("Y") else 3
+        img.pixels[..., :colour] *= np.float32(ref.weight)
+    return img, grid, tile
 
 
 def _atlas_side(tile: tuple[int, int], ref) -> int:
@@ -132,6 +137,19 @@ def _atlas_side(tile: tuple[int, int], ref) -> int:
     if not ref.udim_tiles:
         return max(tile)
     return int(min(MAX_TEXTURE_SIZE, max(tile) * int(np.ceil(np.sqrt(len(ref.udim_tiles))))))
+
+
+def _tiles_of(name: str, pixels: np.ndarray, used: tuple[int, ...], grid: tuple[int, int], size: int):
+    """(tile, file name, pixels) to write: the one image, or each UDIM tile of a mosaic
+    (``grid`` columns x rows of ``size``², tile row 0 at the bottom)."""
+    if not used:
+        yield 0, name, pixels
+        return
+    rows = grid[1]
+    for tile in used:
+        u, v = (tile - 1001) % 10, (tile - 1001) // 10
+        top = (rows - 1 - v) * size
+        yield tile, name.replace(TILE_TOKEN, str(tile)), pixels[top : top + size, u * size : (u + 1) * size]
 
 
 def _describe(mesh: MeshData, image: Image) -> dict:
@@ -175,6 +193,8 @@ def morph(
     uv_blend: float = 0.5,
     texture_size: int | None = None,
     padding: int | None = None,
+    udim_out: bool = False,
+    udim_tiles: int | None = None,
     frames: tuple[float, float] | str = (1.0, 48.0),
     fps: float = 24.0,
     fallback_keys: int = 5,
@@ -218,6 +238,13 @@ def morph(
         raise UsageError(f"--fallback-keys {fallback_keys} must be at least 2.")
     if padding is not None and not 0 <= padding <= 1024:
         raise UsageError(f"--padding {padding} must lie in [0, 1024] texels.")
+    if udim_tiles is not None and not 1 <= udim_tiles <= 100:
+        raise UsageError(f"--udim-tiles {udim_tiles} must lie in [1, 100] (tiles 1001-1100).")
+    if udim_tiles is not None and not udim_out:
+        raise UsageError("--udim-tiles needs --udim-out.")
+    if udim_out and uv_method != "arap":
+        raise UsageError("--udim-out lays charts out over UDIM tiles, which only --uv-method arap does; "
+                         "drop --uv-method rotate or --udim-out.")
     if texture_size is not None and not 1 <= texture_size <= MAX_TEXTURE_SIZE:
         raise UsageError(f"--texture-size {texture_size} must lie in [1, {MAX_TEXTURE_SIZE}].")
     if not (read_timeout > 0 and np.isfinite(read_timeout)):
@@ -248,7 +275,7 @@ def morph(
 
 
 def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar, source_texture, target_texture,
-           source_colorspace, target_colorspace, uv_method, uv_blend, texture_size, padding, frames, fps, fallback_keys,
+           source_colorspace, target_colorspace, uv_method, uv_blend, texture_size, padding, udim_out, udim_tiles, frames, fps, fallback_keys,
            material_interface, filter, half, compression, tiled, working_space, force, debug_images, report, threads, read_timeout, read_memory_mb,
            wait_lock, isolate, start, end, scratch) -> MorphResult:
     timer = _Timer()
@@ -280,12 +307,17 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
             tgt_img = replace(tgt_img, pixels=image_io.to_working_space(tgt_img.pixels, working_space, layout))
     opacity = channels.has_alpha(layout) and (src.texture.opacity_from_alpha or tgt.texture.opacity_from_alpha)
 
-    # a UDIM input's tiles share one atlas: as many texels as they hold, rounded up to a square
-    size = texture_size or max(_atlas_side(src_tile, src.texture), _atlas_side(tgt_tile, tgt.texture))
-    with timer.step("shared_uv", f"building the shared UV map ({uv_method}, blend {uv_blend:g})"):
+    if udim_out:  # UDIM tiles out: as many as the inputs have, each the size of their tiles
+        tiles = udim_tiles or max(len(src.texture.udim_tiles) or 1, len(tgt.texture.udim_tiles) or 1)
+        size = texture_size or max(*src_tile, *tgt_tile)
+    else:  # a UDIM input's tiles share one atlas: as many texels as they hold, rounded up to a square
+        tiles = 0
+        size = texture_size or max(_atlas_side(src_tile, src.texture), _atlas_side(tgt_tile, tgt.texture))
+    with timer.step("shared_uv", f"building the shared UV map ({uv_method}, blend {uv_blend:g}"
+                    + (f", over {tiles} UDIM tiles)" if tiles else ")")):
         shared = build_shared_map(src.uv, tgt.uv, tris, src.points, tgt.points, src.face_indices, method=uv_method,
                                   blend=uv_blend, size=size, padding=padding,
-                                  input_sizes=(src_tile, tgt_tile))
+                                  input_sizes=(src_tile, tgt_tile), tiles=tiles)
     q = shared.quality
     inputs = q["inputs"]
     log.info("shared map: charts %d (mirrored %d, repaired %d); flipped %d, degenerate %d triangles, overlap %.4f%% "
@@ -300,10 +332,18 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
                     "; --uv-method arap removes them" if uv_method == "rotate" else "")
 
     shared_tri = shared.corners()[tris.corners]
-    with timer.step("rasterize", f"rasterising the shared map at {size}x{size}"):
+    # UDIM output: the tiles the charts were packed into, warped side by side as one mosaic
+    used = tiles_used(shared_tri) if tiles else ()
+    grid = udim_layout(used)
+    if tiles and len(used) < tiles:
+        log.info("the charts fill %d of %d UDIM tiles: at a larger scale the longest chart would not fit in one tile "
+                 "(charts are never shrunk on their own or split)", len(used), tiles)
+    shared_tri = shared_tri / np.array(grid, dtype=np.float64)
+    raster = (grid[0] * size, grid[1] * size)
+    with timer.step("rasterize", f"rasterising the shared map at {raster[0]}x{raster[1]}"):
         seams = find_seams(src.face_indices[tris.corners], shared.corner_index[tris.corners])
         reach = shared.quality.get("padding_texels") or (default_padding(size) if padding is None else padding)
-        coverage = compute_coverage(shared_tri, (size, size), seams=seams, reach=max(float(reach), 2.0))
+        coverage = compute_coverage(shared_tri, raster, seams=seams, reach=max(float(reach), 2.0))
     warped = {}
     with timer.step("warp", "warping both textures into the shared map"):
         for role, mesh, img in (("source", src, src_img), ("target", tgt, tgt_img)):
@@ -326,35 +366,40 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     out_abs = os.path.abspath(output)
     out_dir = os.path.dirname(out_abs)
     keys = fallback_key_times(start, end, fallback_keys)
-    names = {"source": "source_warped.exr", "target": "target_warped.exr"}
+    ext = f".{TILE_TOKEN}.exr" if tiles else ".exr"  # a UDIM set: one file per tile
+    names = {"source": f"source_warped{ext}", "target": f"target_warped{ext}"}
     # the first and last keys are the warped textures themselves: only the inner ones are blended
-    key_names = [names["source"]] + [f"blend_{k:02d}.exr" for k in range(1, len(keys) - 1)] + [names["target"]]
-    texture_files = [*names.values(), *key_names[1:-1]]
+    key_names = [names["source"]] + [f"blend_{k:02d}{ext}" for k in range(1, len(keys) - 1)] + [names["target"]]
+    texture_names = [*names.values(), *key_names[1:-1]]
     # every textured input: both ends (a constant end as an image, for the fallback) and the keys
-    input_files = {ch.name: [f"{ch.name}_{k:02d}.exr" for k in range(len(keys))] for ch in extra if ch.textured}
-    texture_files += [n for files in input_files.values() for n in files]
+    input_files = {ch.name: [f"{ch.name}_{k:02d}{ext}" for k in range(len(keys))] for ch in extra if ch.textured}
+    texture_names += [n for files in input_files.values() for n in files]
+    texture_files = [f for n in texture_names for f in tile_files(n, used)]  # what is on disk
     bytes_per = (2 if half else 4) * (4 / 3 if tiled else 1)  # a MIP pyramid adds a third
     commit.check_free_space(output, int(len(texture_files) * size * size * len(layout) * bytes_per)
                             + 64 * (len(src.points) + len(src.face_indices)) + (1 << 20))
     with commit.Staging(output) as staging:
         with timer.step("write", f"writing {output} and {len(texture_files)} EXRs"):
             tool = f"usdmorph {__version__}"
+
+            def emit(name: str, pixels: np.ndarray, layout: str, metadata: dict) -> None:
+                """One EXR, or one per UDIM tile cut from the mosaic."""
+                for tile, file, cut in _tiles_of(name, pixels, used, grid, size):
+                    image_io.write_exr(staging.texture_path(file), cut, half=half, compression=compression, tiled=tiled,
+                                       layout=layout, metadata={**metadata, **({"usdmorph:udimTile": str(tile)} if tile else {})})
+
             for role, img in (("source", src_img), ("target", tgt_img)):
-                image_io.write_exr(staging.texture_path(names[role]), warped[role], half=half, compression=compression,
-                                   tiled=tiled, layout=layout,
-                                   metadata={"software": tool, "usdmorph:inputTexture": os.path.basename(img.path),
-                                             "oiio:ColorSpace": working_space})
+                emit(names[role], warped[role], layout, {"software": tool, "usdmorph:inputTexture": os.path.basename(img.path),
+                                                         "oiio:ColorSpace": working_space})
             blend = None
             for (_t, w), name in list(zip(keys, key_names))[1:-1]:
                 blend = cross_fade(warped["source"], warped["target"], w, out=blend)  # thesis eq. 3.13
-                image_io.write_exr(staging.texture_path(name), blend, half=half, compression=compression, tiled=tiled,
-                                   layout=layout,
-                                   metadata={"software": tool, "usdmorph:blendWeight": f"{w:.6g}",
-                                             "oiio:ColorSpace": working_space})
+                emit(name, blend, layout, {"software": tool, "usdmorph:blendWeight": f"{w:.6g}",
+                                           "oiio:ColorSpace": working_space})
             for ch in extra:
                 if not ch.textured:
                     continue
-                ends = [ch.end_image(i, (size, size)) for i in (0, 1)]
+                ends = [ch.end_image(i, coverage.shape) for i in (0, 1)]
                 input_layout = "Y" if ch.mx_type == "float" else "RGB"  # a normal's x, y, z as R, G, B
                 space = working_space if ch.kind == "colour" else "raw"
                 buf = None
@@ -364,14 +409,12 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
                         buf = img
                         if ch.kind == "normal":  # a blend of unit vectors is shorter: renormalise
                             normalise(img)
-                    image_io.write_exr(staging.texture_path(name), img, half=half, compression=compression, tiled=tiled,
-                                       layout=input_layout,
-                                       metadata={"software": tool, "usdmorph:input": ch.name, "usdmorph:blendWeight": f"{w:.6g}",
-                                                 "oiio:ColorSpace": space})
+                    emit(name, img, input_layout, {"software": tool, "usdmorph:input": ch.name,
+                                                   "usdmorph:blendWeight": f"{w:.6g}", "oiio:ColorSpace": space})
             folder = staging.seal_textures()
             plan = _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
                                uv_method, uv_blend, uv_primvar, material_interface, working_space, layout, opacity,
-                               extra, input_files)
+                               extra, input_files, used)
             write_stage(staging.stage_path, plan)
         with timer.step("verify", "verifying the written files in a fresh process"):
             staged = [os.path.join(staging.texture_dir, n) for n in texture_files]
@@ -384,6 +427,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     written = [os.path.join(out_dir, folder[2:], n) for n in texture_files]
     if debug_images:
         with timer.step("debug_images", f"writing pictures to {debug_images}"):
+            grids["shared"] = np.array(grid, dtype=np.float64)
             write_debug_images(debug_images, src, tgt, src_img, tgt_img, shared, tris, warped, extra=extra, grids=grids)
 
     result_report = {
@@ -409,12 +453,14 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
             "fit_offset": list(shared.fit_offset),
         },
         "texture_size": [size, size],
+        "udim_tiles": list(used),
         "texel_coverage": round(coverage.covered_fraction, 6),
         "filter": filter,
         "exr": {"half": half, "compression": compression, "tiled_mipmapped": tiled, "color_space": working_space,
                 "channels": layout, "opacity_from_alpha": opacity},
         "material_inputs": {ch.name: {"source": ch.sources[0], "target": ch.sources[1],
-                                      "files": [os.path.join(out_dir, folder[2:], n) for n in input_files.get(ch.name, [])]}
+                                      "files": [os.path.join(out_dir, folder[2:], f) for n in input_files.get(ch.name, [])
+                                                for f in tile_files(n, used)]}
                             for ch in extra},
         "frames": [start, end],
         "fps": fps,
@@ -428,7 +474,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
 
 def _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
                 uv_method, uv_blend, uv_primvar, material_interface, working_space="lin_rec709", layout="RGB",
-                opacity=False, inputs=(), input_files=None) -> StagePlan:
+                opacity=False, inputs=(), input_files=None, udim_tiles=()) -> StagePlan:
     """Everything the output stage holds; texture paths are relative to the output layer."""
     out_dir = os.path.dirname(os.path.abspath(output))
 
@@ -457,7 +503,7 @@ def _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start,
         fallback_keys=tuple((t, w, asset(n)) for (t, w), n in zip(keys, key_names)),
         start=start, end=end, material_interface=material_interface, uv_primvar=uv_primvar,
         color_space=image_io.WORKING_SPACES[working_space][1], usd_color_space=image_io.WORKING_SPACES[working_space][2],
-        channels=layout, opacity=opacity,
+        channels=layout, opacity=opacity, udim_tiles=tuple(udim_tiles),
         inputs=tuple(InputShading(name=ch.name, mx_type=ch.mx_type, colour=ch.kind == "colour",
                                   source_texture=asset(input_files[ch.name][0]) if ch.pixels[0] is not None else "",
                                   target_texture=asset(input_files[ch.name][-1]) if ch.pixels[1] is not None else "",
@@ -526,7 +572,7 @@ def write_debug_images(folder: str, src: MeshData, tgt: MeshData, src_img: Image
     grids = grids or {"source": 1.0, "target": 1.0}
     s_tri = src.uv.corners()[tris.corners] / grids["source"]  # a UDIM map drawn over its mosaic
     t_tri = tgt.uv.corners()[tris.corners] / grids["target"]
-    u_tri = shared.corners()[tris.corners]
+    u_tri = shared.corners()[tris.corners] / grids.get("shared", 1.0)  # UDIM tiles drawn side by side
     s_val, t_val, u_val = (x[tris.corners] for x in (src.uv.corner_index, tgt.uv.corner_index, shared.corner_index))
     pics = {
         "source_uv.png": draw_uv_layout(channels.display_rgb(src_img.pixels, src_img.channels), s_tri, size, s_val),

@@ -19,6 +19,7 @@ from .charts import align_charts, chart_labels, chart_orientation
 from .injectivity import boundary_edges, chart_faults, repair_chart
 from .model import SharedUV, Triangulation, UVSet
 from .packing import chart_shares, pack
+from .udim import tiles_used, udim_layout
 from .uvmap import (
     build_shared_uv,
     estimate_rotation,
@@ -81,9 +82,11 @@ def _arap_layout(s_vals, t_vals, tri_values, labels, count, k, rest, area3d, ble
 
 
 def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np.ndarray, points_tgt: np.ndarray,
-               face_indices: np.ndarray, blend: float, size: int, padding: int | None = None) -> tuple[SharedUV, dict]:
+               face_indices: np.ndarray, blend: float, size: int, padding: int | None = None,
+               tiles: int = 0) -> tuple[SharedUV, dict]:
     """The ``arap`` shared map (module docstring); returns it and the per-step facts.
-    ``padding``: texels between charts (default ``packing.default_padding(size)``)."""
+    ``padding``: texels between charts (default ``packing.default_padding(size)``); ``tiles``:
+    pack into that many UDIM tiles of ``size``² instead of [0, 1]² (``packing.pack``)."""
     pairs, corner_index, interpolation = shared_corner_index(source, target)
     tri_values = corner_index[tris.corners]
     k = len(pairs)
@@ -131,7 +134,8 @@ def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np
 
     src_area = np.bincount(labels, weights=np.abs(signed_areas(source.values[pairs[:, 0]][tri_values])), minlength=count)
     tgt_area = np.bincount(labels, weights=np.abs(signed_areas(t_vals[tri_values])), minlength=count)
-    packed = pack(values, corner_index, tris, labels, count, chart_shares(src_area, tgt_area, blend), size, padding)
+    packed = pack(values, corner_index, tris, labels, count, chart_shares(src_area, tgt_area, blend), size, padding,
+                  tiles)
     out_values, out_index = packed.values, packed.corner_index
     if interpolation == "vertex" and packed.split_values == 0:
         # one value per point still: keep a vertex primvar, in point order
@@ -175,21 +179,29 @@ def faults_of(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation,
 def build_shared_map(source: UVSet, target: UVSet, tris: Triangulation, points_src: np.ndarray,
                      points_tgt: np.ndarray, face_indices: np.ndarray, *, method: str = DEFAULT_UV_METHOD,
                      blend: float = 0.5, size: int = 1024, input_sizes=((1024, 1024), (1024, 1024)),
-                     padding: int | None = None) -> SharedUV:
-    """Build the shared map by ``method`` and attach its quality report (``SharedUV.quality``)."""
+                     padding: int | None = None, tiles: int = 0) -> SharedUV:
+    """Build the shared map by ``method`` and attach its quality report (``SharedUV.quality``).
+    ``tiles``: lay the charts out over that many UDIM tiles of ``size``² (``arap`` only)."""
     if method not in UV_METHODS:
         raise ValueError(f"unknown uv method {method!r}; choose from {', '.join(UV_METHODS)}")
     source, target = weld(source, face_indices), weld(target, face_indices)
     if method == "rotate":
+        if tiles:
+            raise ValueError("UDIM output needs the arap method, which packs charts")
         shared, facts = build_shared_uv(source, target, tris, blend=blend), {}
     else:
-        shared, facts = build_arap(source, target, tris, points_src, points_tgt, face_indices, blend, size, padding)
-    return replace(shared, quality=assess(shared, source, target, tris, points_src, face_indices, size, input_sizes, facts))
+        shared, facts = build_arap(source, target, tris, points_src, points_tgt, face_indices, blend, size, padding,
+                                   tiles)
+    grid = udim_layout(tiles_used(shared.corners()[tris.corners])) if tiles else (1, 1)
+    quality = assess(shared, source, target, tris, points_src, face_indices, size, input_sizes, facts, grid)
+    return replace(shared, quality=quality)
+
 
 
 def assess(shared: SharedUV, source: UVSet, target: UVSet, tris: Triangulation, points: np.ndarray,
-           face_indices: np.ndarray, size: int, input_sizes, facts: dict) -> dict:
-    """The quality report of ``shared`` against both input maps (``uvquality``)."""
+           face_indices: np.ndarray, size: int, input_sizes, facts: dict, grid: tuple[int, int] = (1, 1)) -> dict:
+    """The quality report of ``shared`` against both input maps (``uvquality``). ``size``: one
+    tile's side; ``grid``: the (columns, rows) of UDIM tiles the shared map spans."""
     _rest, area3d = arap.rest_frames(points, face_indices[tris.corners])
     sh_tri = shared.corners()[tris.corners]
     maps = {"source": source.corners()[tris.corners], "target": target.corners()[tris.corners]}
@@ -200,14 +212,16 @@ def assess(shared: SharedUV, source: UVSet, target: UVSet, tris: Triangulation, 
         own[name] = faults_of(m.values, m.corner_index, tris, charts[name][1], charts[name][0])
     count, labels = charts["shared"]
     lo, hi = sh_tri.reshape(-1, 2).min(axis=0), sh_tri.reshape(-1, 2).max(axis=0)
+    cols, rows = grid
+    tiled = sh_tri / np.array([cols, rows], dtype=np.float64)  # the tiles side by side in [0, 1]²
     quality = {
         "charts": int(count),
         "flipped_triangles": int(own["shared"].flipped.sum()),
         "degenerate_triangles": int(own["shared"].degenerate.sum()),
         "boundary_crossings": int(own["shared"].crossings.sum()),
-        "overlap": round(uvquality.overlap(sh_tri, (size, size)), 6),
-        "space_used": round(float(np.abs(signed_areas(sh_tri)).sum()), 6),
-        "inside_unit_square": bool(lo.min() >= 0.0 and hi.max() <= 1.0),
+        "overlap": round(uvquality.overlap(tiled, (cols * size, rows * size)), 6),
+        "space_used": round(float(np.abs(signed_areas(tiled)).sum()), 6),
+        "inside_unit_square": bool(lo.min() >= 0.0 and hi.max() <= 1.0),  # False for UDIM tiles
         "inputs": {},
     }
     for (name, tri), in_size in zip(maps.items(), input_sizes):

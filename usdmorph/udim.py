@@ -31,6 +31,22 @@ class Mosaic:
         return np.asarray(st, dtype=np.float64) / np.array([self.columns, self.rows], dtype=np.float64)
 
 
+TILE_TOKEN = "<UDIM>"
+
+
+def udim_layout(tiles) -> tuple[int, int]:
+    """(columns, rows) of the mosaic that holds ``tiles`` (10 a row, up to the highest)."""
+    tiles = list(tiles) or [1001]
+    return max((t - 1001) % 10 for t in tiles) + 1, max((t - 1001) // 10 for t in tiles) + 1
+
+
+def tile_files(name: str, tiles) -> list[str]:
+    """The files of a ``<UDIM>`` name for ``tiles``; ``[name]`` when it names one file."""
+    if TILE_TOKEN not in name or not tiles:
+        return [name]
+    return [name.replace(TILE_TOKEN, str(t)) for t in tiles]
+
+
 def tiles_used(tri_st: np.ndarray) -> tuple[int, ...]:
     """The UDIM tiles (1001-1100) the triangles (t, 3, 2) lie in, by their centroids."""
     c = np.asarray(tri_st, dtype=np.float64).mean(axis=1)
@@ -50,9 +66,7 @@ def read_mosaic(ref: TextureRef, color_space: str = "auto", data: bool = False, 
             raise InputError(f"UDIM tile {t} {quote_path(img.path)} of {ref.origin} is {img.width}x{img.height} "
                              f"{img.channels}, tile {tiles[0][0]} is {first.width}x{first.height} {first.channels}; "
                              "give every tile one size and channel layout.")
-    span = [t for t, _ in tiles] + list(used)
-    columns = max((t - 1001) % 10 for t in span) + 1
-    rows = max((t - 1001) // 10 for t in span) + 1
+    columns, rows = udim_layout([t for t, _ in tiles] + list(used))
     w, h, layout = first.width, first.height, first.channels
     pixels = np.empty((rows * h, columns * w, first.pixels.shape[2]), np.float32)
     fb = np.asarray(ref.fallback, dtype=np.float32)

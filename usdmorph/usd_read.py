@@ -250,33 +250,117 @@ _MTLX_WRAPS = {"periodic": "repeat", "clamp": "clamp", "mirror": "mirror", "cons
 _TEXTURE_IDS = ("UsdUVTexture", *_MTLX_IMAGES)
 
 
-def _surface_of(prim: Usd.Prim, where: str, flag: str):
+#: what the MaterialX physically based surfaces call UsdPreviewSurface's inputs: preview name ->
+#: (their input, the weight input it is multiplied by or "", that weight's default, their own
+#: default where it differs from UsdPreviewSurface's, else None). An input whose weight is 0 is
+#: not read. ``base_color`` stands for diffuseColor.
+SURFACE_NAMES = {
+    "ND_standard_surface_surfaceshader": {
+        "diffuseColor": ("base_color", "base", 0.8, None),
+        "roughness": ("specular_roughness", "", 1.0, 0.2),
+        "metallic": ("metalness", "", 1.0, None),
+        "emissiveColor": ("emission_color", "emission", 0.0, None),
+        "clearcoat": ("coat", "", 1.0, None),
+        "clearcoatRoughness": ("coat_roughness", "", 1.0, 0.1),
+        "ior": ("specular_IOR", "", 1.0, None),
+        "normal": ("normal", "", 1.0, None),
+    },
+    "ND_open_pbr_surface_surfaceshader": {
+        "diffuseColor": ("base_color", "base_weight", 1.0, None),
+        "roughness": ("specular_roughness", "", 1.0, 0.3),
+        "metallic": ("base_metalness", "", 1.0, None),
+        "clearcoat": ("coat_weight", "", 1.0, None),
+        "clearcoatRoughness": ("coat_roughness", "", 1.0, 0.0),
+        "ior": ("specular_ior", "", 1.0, None),
+        "opacity": ("geometry_opacity", "", 1.0, None),
+        "normal": ("geometry_normal", "", 1.0, None),
+    },
+}
+_NORMAL_MAPS = ("ND_normalmap", "ND_normalmap_float", "ND_normalmap_vector2")
+
+
+@dataclasses.dataclass(frozen=True)
+class Surface:
+    """The surface shader a material's inputs are read from, and what it calls them."""
+
+    shader: UsdShade.Shader
+    names: dict  # preview name -> SURFACE_NAMES's row; {} for UsdPreviewSurface's own names
+
+    def GetPath(self):
+        return self.shader.GetPath()
+
+    def input(self, name: str):
+        """The shader's input standing for UsdPreviewSurface's ``name`` (None if it has none)."""
+        if not self.names:
+            return self.shader.GetInput(name)
+        return self.shader.GetInput(self.names[name][0]) if name in self.names else None
+
+    def through_normal_map(self) -> bool:
+        """The normal comes through a MaterialX ND_normalmap node (which decodes [0, 1] itself)."""
+        inp = self.input("normal")
+        sources = inp.GetConnectedSources()[0] if inp else []
+        return bool(sources) and UsdShade.Shader(sources[0].source.GetPrim()).GetIdAttr().Get() in _NORMAL_MAPS
+
+    def own_name(self, name: str) -> str:
+        return self.names[name][0] if self.names else name
+
+    def weight(self, name: str, where: str) -> float:
+        """The constant weight the input is multiplied by (1 when it has none)."""
+        if not self.names or not self.names.get(name, ("", ""))[1]:
+            return 1.0
+        _own, weight, default, _own_default = self.names[name]
+        inp = self.shader.GetInput(weight)
+        if inp and inp.GetConnectedSources()[0]:
+            raise InputError(f"<{self.shader.GetPath()}.inputs:{weight}> of mesh {where} is textured; usdmorph reads "
+                             f"it only as a constant: bake it into {self.names[name][0]}.")
+        value = inp.Get() if inp else None
+        return float(default if value is None else value)
+
+
+def _surface_of(prim: Usd.Prim, where: str, flag: str) -> Surface:
     """The bound material's UsdPreviewSurface (its universal outputs:surface), else its MaterialX
-    ND_UsdPreviewSurface_surfaceshader (outputs:mtlx:surface), whose inputs have the same names."""
+    outputs:mtlx:surface: ND_UsdPreviewSurface_surfaceshader, whose inputs have the same names,
+    or ND_standard_surface / ND_open_pbr_surface, read through ``SURFACE_NAMES``."""
     material, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()
     if not material:
         raise InputError(f"mesh {where} has no bound material to take a texture from; pass {flag} FILE.")
     surface = material.ComputeSurfaceSource()[0]
     if surface and surface.GetIdAttr().Get() == "UsdPreviewSurface":
-        return surface
+        return Surface(surface, {})
     mtlx = material.ComputeSurfaceSource("mtlx")[0]
-    if mtlx and mtlx.GetIdAttr().Get() == "ND_UsdPreviewSurface_surfaceshader":
-        return mtlx
+    kind = mtlx.GetIdAttr().Get() if mtlx else None
+    if kind == "ND_UsdPreviewSurface_surfaceshader":
+        return Surface(mtlx, {})
+    if kind in SURFACE_NAMES:
+        return Surface(mtlx, SURFACE_NAMES[kind])
     raise InputError(
         f"material <{material.GetPath()}> of mesh {where} has no UsdPreviewSurface on outputs:surface and no "
-        f"ND_UsdPreviewSurface_surfaceshader on outputs:mtlx:surface; pass {flag} FILE."
+        f"ND_UsdPreviewSurface_surfaceshader, ND_standard_surface or ND_open_pbr_surface on outputs:mtlx:surface; "
+        f"pass {flag} FILE."
     )
 
 
-def _uv_texture(surface: UsdShade.Shader, name: str):
+def _uv_texture(surface: Surface, name: str, where: str = ""):
     """(UsdUVTexture shader, output name) feeding ``inputs:name``, or (None, "") when it is not
-    connected, or (the other shader, "") when something else feeds it."""
-    inp = surface.GetInput(name)
+    connected, or (the other shader, "") when something else feeds it. A MaterialX normal map
+    node (ND_normalmap, tangent space) is looked through to the image feeding it."""
+    inp = surface.input(name)
     sources = inp.GetConnectedSources()[0] if inp else []
     if not sources:
         return None, ""
     shader = UsdShade.Shader(sources[0].source.GetPrim())
     kind = shader.GetIdAttr().Get() if shader else None
+    if name == "normal" and kind in _NORMAL_MAPS:
+        space = shader.GetInput("space").Get() if shader.GetInput("space") else None
+        scale = shader.GetInput("scale").Get() if shader.GetInput("scale") else None
+        if space not in (None, "tangent") or scale not in (None, 1.0) or (scale is not None and not np.isscalar(scale)):
+            raise InputError(f"<{shader.GetPath()}> feeding the normal of mesh {where} is not a plain tangent-space "
+                             "normal map (space or scale authored); bake it into the normal map's image.")
+        sources = shader.GetInput("in").GetConnectedSources()[0] if shader.GetInput("in") else []
+        if not sources:
+            return None, ""
+        shader = UsdShade.Shader(sources[0].source.GetPrim())
+        kind = shader.GetIdAttr().Get() if shader else None
     if kind in _MTLX_IMAGES:  # a MaterialX image's one output stands for rgb or r
         return shader, _MTLX_IMAGES[kind]
     return shader, str(sources[0].sourceName)
@@ -342,17 +426,18 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
     ``inputs:diffuseColor`` <- UsdUVTexture ``inputs:file``."""
     flag = f"--{role}-texture"
     surface = _surface_of(prim, where, flag)
-    tex, _output = _uv_texture(surface, "diffuseColor")
+    colour = surface.own_name("diffuseColor")
+    tex, _output = _uv_texture(surface, "diffuseColor", where)
     if tex is None:
-        raise InputError(f"<{surface.GetPath()}.inputs:diffuseColor> of mesh {where} is not textured; pass {flag} FILE.")
+        raise InputError(f"<{surface.GetPath()}.inputs:{colour}> of mesh {where} is not textured; pass {flag} FILE.")
     if not tex or tex.GetIdAttr().Get() not in _TEXTURE_IDS:
-        raise InputError(f"<{surface.GetPath()}.inputs:diffuseColor> of mesh {where} is not fed by a UsdUVTexture "
+        raise InputError(f"<{surface.GetPath()}.inputs:{colour}> of mesh {where} is not fed by a UsdUVTexture "
                          f"or a MaterialX image; pass {flag} FILE.")
     ref = _texture_ref(tex, where, flag, scratch)
     # the material's opacity comes from this texture's alpha: the morph's opacity will too
-    opacity_tex, output = _uv_texture(surface, "opacity")
+    opacity_tex, output = _uv_texture(surface, "opacity", where)
     from_alpha = opacity_tex is not None and opacity_tex.GetPrim() == tex.GetPrim() and output == "a"
-    return dataclasses.replace(ref, opacity_from_alpha=from_alpha)
+    return dataclasses.replace(ref, opacity_from_alpha=from_alpha, weight=surface.weight("diffuseColor", where))
 
 
 def _vec4(tex: UsdShade.Shader, name: str, default: float) -> tuple[float, float, float, float]:
@@ -374,33 +459,61 @@ def read_material_inputs(prim: Usd.Prim, where: str, role: str, scratch: str | N
         surface = _surface_of(prim, where, flag)
     except InputError:
         return ()
-    diffuse_tex, _ = _uv_texture(surface, "diffuseColor")
+    diffuse_tex, _ = _uv_texture(surface, "diffuseColor", where)
     out = []
+    if surface.names and notes is not None:
+        _note_unread(surface, where, notes)
     for name, (_kind, mx_type, _default) in SURFACE_INPUTS.items():
-        inp = surface.GetInput(name)
-        if not inp:
+        inp = surface.input(name)
+        own_default = surface.names[name][3] if name in surface.names else None
+        if not inp or not (inp.GetConnectedSources()[0] or inp.GetAttr().HasAuthoredValue()):
+            if own_default is not None:  # the surface's own default, where UsdPreviewSurface's differs
+                out.append(MaterialInput(name=name, value=float(own_default)))
             continue
-        tex, output = _uv_texture(surface, name)
+        weight = surface.weight(name, where)
+        if weight == 0.0:  # standard_surface's emission is off unless its weight is set
+            continue
+        tex, output = _uv_texture(surface, name, where)
         if tex is not None:
             if not tex or tex.GetIdAttr().Get() not in _TEXTURE_IDS:
-                raise InputError(f"<{surface.GetPath()}.inputs:{name}> of mesh {where} is fed by "
+                raise InputError(f"<{surface.GetPath()}.inputs:{surface.own_name(name)}> of mesh {where} is fed by "
                                  f"{tex.GetIdAttr().Get() if tex else 'nothing valid'}, not a UsdUVTexture or MaterialX image; "
                                  "bake it to a texture first.")
             if name == "opacity" and diffuse_tex is not None and tex.GetPrim() == diffuse_tex.GetPrim():
                 continue  # the colour texture's alpha
             if output not in ("rgb", "r", "g", "b", "a"):
-                raise InputError(f"<{surface.GetPath()}.inputs:{name}> of mesh {where} reads output {output!r} of "
+                raise InputError(f"<{surface.GetPath()}.inputs:{surface.own_name(name)}> of mesh {where} reads output {output!r} of "
                                  f"<{tex.GetPath()}>; usdmorph reads rgb, r, g, b or a.")
             if (mx_type == "float") != (output != "rgb"):
-                raise InputError(f"<{surface.GetPath()}.inputs:{name}> of mesh {where} reads output {output!r}, "
+                raise InputError(f"<{surface.GetPath()}.inputs:{surface.own_name(name)}> of mesh {where} reads output {output!r}, "
                                  f"which does not fit its type; connect {'r, g, b or a' if mx_type == 'float' else 'rgb'}.")
+            scale, bias = _vec4(tex, "scale", 1.0), _vec4(tex, "bias", 0.0)
+            if name == "normal" and surface.through_normal_map():  # ND_normalmap: n = 2 x - 1
+                scale, bias = (2.0, 2.0, 2.0, 1.0), (-1.0, -1.0, -1.0, 0.0)
+            if weight != 1.0:  # (x * scale + bias) * weight
+                scale = tuple(v * weight for v in scale[:3]) + scale[3:]
+                bias = tuple(v * weight for v in bias[:3]) + bias[3:]
             out.append(MaterialInput(name=name, texture=_texture_ref(tex, where, "", scratch), output=output,
-                                     scale=_vec4(tex, "scale", 1.0), bias=_vec4(tex, "bias", 0.0)))
+                                     scale=scale, bias=bias))
         elif inp.GetAttr().HasAuthoredValue():
             value = inp.Get()
-            value = float(value) if mx_type == "float" else tuple(float(v) for v in value)
+            if mx_type == "float":
+                value = float(value if np.isscalar(value) else value[0]) * weight
+            else:
+                value = tuple(float(v) * weight for v in value)
             out.append(MaterialInput(name=name, value=value))
     return tuple(out)
+
+
+def _note_unread(surface: Surface, where: str, notes: list[str]) -> None:
+    """Note the inputs of a standard_surface / open_pbr_surface that the morph's
+    UsdPreviewSurface has no place for (sheen, subsurface, transmission, ...)."""
+    known = {row[0] for row in surface.names.values()} | {row[1] for row in surface.names.values() if row[1]}
+    unread = sorted(i.GetBaseName() for i in surface.shader.GetInputs()
+                    if i.GetBaseName() not in known and (i.GetConnectedSources()[0] or i.GetAttr().HasAuthoredValue()))
+    if unread:
+        notes.append(f"<{surface.GetPath()}> of mesh {where}: {', '.join(unread)} have no UsdPreviewSurface "
+                     "counterpart and are not carried into the morph")
 
 
 def read_inputs(source: str, target: str, source_prim: str | None, target_prim: str | None,

@@ -13,6 +13,11 @@ ND_convert_color4_color3 feeds diffuseColor and ND_extract_color4 (index 3) feed
 Every other morphed input (``material.py``) gets its own ND_image_<type> per textured end (a
 constant on the mix for a constant end) and ND_mix_<type> with the same weight.
 
+With ``--udim-out`` the texture paths hold ``<UDIM>``: each ND_image_* becomes one image per tile
+(ND_subtract_vector2 shifts st into the tile, "constant" addressing reads black outside it,
+ND_add_<type> sums the tiles), because MaterialX in Storm does not resolve ``<UDIM>``; the
+fallback's UsdUVTexture keeps the ``<UDIM>`` path, which UsdUVTexture readers resolve.
+
 Universal fallback (``outputs:surface``) for renderers without MaterialX::
 
     UsdPrimvarReader_float2 (st) -> UsdUVTexture (file time-sampled through K pre-blended
@@ -62,6 +67,7 @@ class ShadingPlan:
     channels: str = "RGB"  # the EXRs' layout: Y, YA, RGB or RGBA (straight colour)
     opacity: bool = False  # the surface's opacity is the textures' alpha
     inputs: tuple[InputShading, ...] = ()  # the surface's other morphed inputs
+    udim_tiles: tuple[int, ...] = ()  # the texture paths hold <UDIM> and these tiles exist
 
 
 def fallback_key_times(start: float, end: float, count: int) -> list[tuple[float, float]]:
@@ -100,14 +106,8 @@ def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan)
     # colour and opacity together (color4) where the opacity is the textures' alpha; a one-channel
     # file read as color3 repeats its channel into r, g and b (MaterialX's image node)
     kind, vtype = ("color4", Sdf.ValueTypeNames.Color4f) if plan.opacity else ("color3", Sdf.ValueTypeNames.Color3f)
-    images = {}
-    for role, asset in (("source", plan.source_texture), ("target", plan.target_texture)):
-        image = _shader(stage, material_path.AppendChild(f"mtlx_{role}_image"), f"ND_image_{kind}")
-        file_input = image.CreateInput("file", Sdf.ValueTypeNames.Asset)
-        file_input.Set(Sdf.AssetPath(asset))
-        file_input.GetAttr().SetColorSpace(plan.color_space)
-        image.CreateInput("texcoord", Sdf.ValueTypeNames.Float2).ConnectToSource(st_out)
-        images[role] = image.CreateOutput("out", vtype)
+    images = {role: _mtlx_image(stage, material_path, f"mtlx_{role}_image", kind, asset, st_out, plan.color_space, plan)
+              for role, asset in (("source", plan.source_texture), ("target", plan.target_texture))}
 
     mix = _shader(stage, material_path.AppendChild("mtlx_mix"), f"ND_mix_{kind}")
     mix.CreateInput("bg", vtype).ConnectToSource(images["source"])
@@ -160,9 +160,50 @@ def build_material(stage: Usd.Stage, material_path: Sdf.Path, plan: ShadingPlan)
     return material
 
 
-_TYPES = {"float": Sdf.ValueTypeNames.Float, "color3": Sdf.ValueTypeNames.Color3f, "vector3": Sdf.ValueTypeNames.Vector3f}
+_TYPES = {"float": Sdf.ValueTypeNames.Float, "color3": Sdf.ValueTypeNames.Color3f, "color4": Sdf.ValueTypeNames.Color4f,
+          "vector3": Sdf.ValueTypeNames.Vector3f}
 #: the UsdPreviewSurface fallback's own input types where they differ from MaterialX's
 _PREVIEW_TYPES = {"normal": Sdf.ValueTypeNames.Normal3f}
+
+
+def _mtlx_image(stage, material_path: Sdf.Path, name: str, mx_type: str, asset: str, st_out, color_space: str | None,
+                plan: ShadingPlan):
+    """An ND_image_<type> of ``asset`` at the shared st; its output. For a UDIM set, one image
+    per tile instead (MaterialX in Storm does not resolve ``<UDIM>``): tile 1001 + u + 10 v reads
+    its file at st - (u, v), black outside [0, 1]² ("constant" addressing), and the tiles are
+    summed, so each shading point takes the one tile it lies in."""
+    vtype = _TYPES[mx_type]
+
+    def image(path: Sdf.Path, file: str, texcoord, constant: bool):
+        node = _shader(stage, path, f"ND_image_{mx_type}")
+        file_input = node.CreateInput("file", Sdf.ValueTypeNames.Asset)
+        file_input.Set(Sdf.AssetPath(file))
+        if color_space:
+            file_input.GetAttr().SetColorSpace(color_space)
+        node.CreateInput("texcoord", Sdf.ValueTypeNames.Float2).ConnectToSource(texcoord)
+        if constant:
+            node.CreateInput("uaddressmode", Sdf.ValueTypeNames.String).Set("constant")
+            node.CreateInput("vaddressmode", Sdf.ValueTypeNames.String).Set("constant")
+        return node.CreateOutput("out", vtype)
+
+    if not plan.udim_tiles:
+        return image(material_path.AppendChild(name), asset, st_out, False)
+    total = None
+    for tile in plan.udim_tiles:
+        u, v = (tile - 1001) % 10, (tile - 1001) // 10
+        shift = _shader(stage, material_path.AppendChild(f"{name}_{tile}_st"), "ND_subtract_vector2")
+        shift.CreateInput("in1", Sdf.ValueTypeNames.Float2).ConnectToSource(st_out)
+        shift.CreateInput("in2", Sdf.ValueTypeNames.Float2).Set(Gf.Vec2f(u, v))
+        out = image(material_path.AppendChild(f"{name}_{tile}"), asset.replace("<UDIM>", str(tile)),
+                    shift.CreateOutput("out", Sdf.ValueTypeNames.Float2), True)
+        if total is None:
+            total = out
+            continue
+        add = _shader(stage, material_path.AppendChild(f"{name}_{tile}_add"), f"ND_add_{mx_type}")
+        add.CreateInput("in1", vtype).ConnectToSource(total)
+        add.CreateInput("in2", vtype).ConnectToSource(out)
+        total = add.CreateOutput("out", vtype)
+    return total
 
 
 def _key_texture(stage, path: Sdf.Path, keys, reader_out) -> UsdShade.Shader:
@@ -203,13 +244,8 @@ def _mtlx_input(stage, material_path, material, surface, st_out, inp: InputShadi
         port = mix.CreateInput(side, vtype)
         if asset:
             role = "source" if end == 0 else "target"
-            image = _shader(stage, material_path.AppendChild(f"mtlx_{inp.name}_{role}_image"), f"ND_image_{inp.mx_type}")
-            file_input = image.CreateInput("file", Sdf.ValueTypeNames.Asset)
-            file_input.Set(Sdf.AssetPath(asset))
-            if inp.colour:
-                file_input.GetAttr().SetColorSpace(plan.color_space)
-            image.CreateInput("texcoord", Sdf.ValueTypeNames.Float2).ConnectToSource(st_out)
-            port.ConnectToSource(image.CreateOutput("out", vtype))
+            port.ConnectToSource(_mtlx_image(stage, material_path, f"mtlx_{inp.name}_{role}_image", inp.mx_type, asset,
+                                             st_out, plan.color_space if inp.colour else None, plan))
         else:
             port.Set(_value(inp, end))
     weight = mix.CreateInput("mix", Sdf.ValueTypeNames.Float)
