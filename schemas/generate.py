@@ -19,6 +19,17 @@ def _quote(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"' if "\n" not in text else '"""' + text + '"""'
 
 
+def _literal(value) -> str:
+    """A default value as usda text."""
+    if isinstance(value, str):
+        return _quote(value)
+    if isinstance(value, bool):
+        return repr(value).lower()
+    if hasattr(value, "__len__"):  # a Vt array
+        return "[" + ", ".join(_literal(v) for v in value) + "]"
+    return repr(value)
+
+
 def generate(schema_path: str) -> tuple[str, dict]:
     from pxr import Sdf
 
@@ -41,7 +52,7 @@ def generate(schema_path: str) -> tuple[str, dict]:
             default = prop.default
             value = ""
             if default is not None:
-                value = " = " + (_quote(default) if isinstance(default, str) else repr(default).lower() if isinstance(default, bool) else repr(default))
+                value = " = " + _literal(default)
             text.append(f"    {prop.typeName} {prop.name}{value} (\n" + "\n".join(meta) + "\n    )\n")
         text.append("}\n")
         if api_type:

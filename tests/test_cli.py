@@ -268,3 +268,60 @@ def test_udim_out_writes_tiles_from_the_command_line(tmp_path, samples, capsys):
     assert all(".10" in os.path.basename(f) for f in rep["textures"])
     code, _o, err = run([*_box(samples), "-o", tmp_path / "n.usdc", "--udim-tiles", "2"], capsys)
     assert code == 64 and "--udim-tiles needs --udim-out" in err and "Traceback" not in err
+
+
+def test_log_level_and_log_file(tmp_path, samples, capsys):
+    log_file = tmp_path / "run.log"
+    code, _o, err = run([*_box(samples), "-o", tmp_path / "m.usdc", "--texture-size", "64", "--log-level", "warning",
+                         "--log-file", log_file], capsys)
+    assert code == 0, err
+    assert "building the shared UV map" not in err and "wrote" not in err  # info is below warning
+    text = log_file.read_text()
+    assert " INFO building the shared UV map" in text and " INFO wrote " in text
+    code, _o, err = run([*_box(samples), "-o", tmp_path / "n.usdc", "--log-file", tmp_path / "no" / "such.log"], capsys)
+    assert code == 64 and "--log-file" in err
+
+
+def test_no_progress_bar_when_stderr_is_not_a_terminal(tmp_path, samples, capsys):
+    code, _o, err = run([*_box(samples), "-o", tmp_path / "m.usdc", "--texture-size", "64"], capsys)
+    assert code == 0 and "\r" not in err and "\x1b[" not in err
+    assert all(line.startswith("usdmorph: ") for line in err.splitlines())
+
+
+def test_the_morph_verb_is_the_bare_form(tmp_path, samples, capsys):
+    code, _o, err = run(["morph", *_box(samples), "-o", tmp_path / "m.usdc", "--texture-size", "64", "--report",
+                         tmp_path / "a.json"], capsys)
+    assert code == 0, err
+    code, _o, err = run([*_box(samples), "-o", tmp_path / "n.usdc", "--texture-size", "64", "--report",
+                         tmp_path / "b.json"], capsys)
+    assert code == 0, err
+    a, b = (json.loads((tmp_path / f).read_text())["job_digest"] for f in ("a.json", "b.json"))
+    assert a == b
+    code, out, _e = run(["--help"], capsys)
+    assert code == 0 and "usdmorph batch MANIFEST" in out and "usdmorph preview" in out
+
+
+def test_identical_inputs_and_options_give_identical_files(tmp_path, samples, capsys):
+    """A retried farm task writes the same bytes: every file of two runs (all cores, one
+    thread; tiled MIP-mapped EXRs) is identical."""
+    for folder, threads in (("a", "0"), ("b", "1")):
+        code, _o, err = run([*_box(samples), "-o", tmp_path / folder / "m.usdc", "--texture-size", "128", "--tiled",
+                             "--threads", threads], capsys)
+        assert code == 0, err
+    files = _files(tmp_path / "a")
+    assert files == _files(tmp_path / "b") and len(files) == 6
+    for name in files:
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+
+
+def test_skip_unchanged(tmp_path, samples, capsys):
+    args = [*_box(samples), "-o", tmp_path / "m.usdc", "--texture-size", "64", "--skip-unchanged"]
+    code, _o, err = run(args, capsys)
+    assert code == 0 and "wrote" in err
+    code, _o, err = run(args, capsys)
+    assert code == 0 and "up to date" in err
+    code, _o, err = run([*args, "--frames", "1:24"], capsys)  # other options: made again, no --force needed
+    assert code == 0 and "made from other inputs or options" in err and "wrote" in err
+    (tmp_path / "x.usdc").write_bytes(b"not ours")
+    code, _o, err = run([*_box(samples), "-o", tmp_path / "x.usdc", "--skip-unchanged"], capsys)
+    assert code == 73 and "--force" in err  # not made by usdmorph: never replaced unasked

@@ -5,7 +5,7 @@
     print(result.report["shared_uv"]["quality"]["flipped_triangles"])
 """
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 
 from .errors import ExitCode, UsdMorphError  # noqa: E402
 

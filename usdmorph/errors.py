@@ -13,6 +13,7 @@ class ExitCode(enum.IntEnum):
     """Documented exit statuses of the ``usdmorph`` command."""
 
     OK = 0
+    ROWS_FAILED = 1  # usdmorph batch: at least one row failed (the summary says which and why)
     RESOURCES = 33  # an input needs more memory than the budget allows
     USAGE = 64  # EX_USAGE: bad command line (unknown option, bad value)
     DATA = 65  # EX_DATAERR: an input is malformed or unsuitable (topology, UVs, image)

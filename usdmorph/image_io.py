@@ -322,6 +322,24 @@ def write_png(path: str, pixels: np.ndarray, linear: bool = True) -> None:
         raise WriteError(f"cannot write {quote_path(path)}: {_oiio_error(out)}; check free space.")
 
 
+def read_display_rgba(path: str, color_space: str = "") -> np.ndarray:
+    """An image as stored, for pictures: (h, w, 4) float32 straight RGBA in linear Rec.709 (grey
+    repeated into RGB, A = 1 where there is none), rows from the top. ``color_space``: the
+    file's colorSpace in the stage, converted from when it is not linear Rec.709."""
+    buf = oiio.ImageBuf(path)
+    if buf.has_error:
+        raise InputError(f"cannot read {quote_path(path)}: {buf.geterror()}; the stage names a texture that is not there.")
+    if color_space and color_space not in ("lin_rec709", "lin_rec709_scene", "raw"):
+        converted = oiio.ImageBufAlgo.colorconvert(buf, color_space, "lin_rec709")
+        if not converted.has_error:
+            buf = converted
+    px = np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32)
+    n = px.shape[2]
+    rgb = np.repeat(px[..., :1], 3, axis=2) if n <= 2 else px[..., :3]
+    a = px[..., -1:] if n in (2, 4) else np.ones_like(px[..., :1])
+    return np.concatenate([rgb, a], axis=2)
+
+
 def verify_exr(path: str, size: tuple[int, int]) -> None:
     """Re-open a written EXR and decode it whole, every MIP level: the file on disk is complete
     and of ``size``."""

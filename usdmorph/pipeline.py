@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from . import __version__, channels, commit, image_io, schema, usd_read
+from . import __version__, channels, commit, digest, image_io, progress, schema, usd_read
 from .errors import InputError, UsageError, UsdMorphError, quote_path
 from .mesh import triangulate
 from .isolate import DEFAULT_TIMEOUT_S, run_isolated
@@ -63,6 +63,7 @@ class _Timer:
 
     def step(self, name: str, message: str):
         log.info(message)
+        progress.advance(message)
         return _Step(self, name)
 
 
@@ -89,6 +90,21 @@ def _rel_name(texture, start_dir: str) -> str:
     if texture.identifier and texture.identifier != texture.resolved:
         return texture.identifier  # inside a package: 'scene.usdz[tex.png]'
     return _rel(texture.resolved, start_dir)
+
+
+def morph_options(**kwargs) -> dict:
+    """morph()'s keyword arguments with its defaults filled in (what a run with ``kwargs``
+    uses, and what its job digest is computed from); unknown names raise ``UsageError``."""
+    import inspect
+
+    params = inspect.signature(morph).parameters
+    unknown = sorted(set(kwargs) - set(params))
+    if unknown:
+        raise UsageError(f"unknown morph option{'s' if len(unknown) > 1 else ''} {', '.join(unknown)}; "
+                         "see usdmorph morph --help for the names (dashes become underscores).")
+    out = {k: p.default for k, p in params.items() if p.default is not inspect.Parameter.empty}
+    out.update(kwargs)
+    return out
 
 
 def _read_isolated(kwargs: dict, timeout: float, memory_mb: int | None):
@@ -137,6 +153,25 @@ def _atlas_side(tile: tuple[int, int], ref) -> int:
     if not ref.udim_tiles:
         return max(tile)
     return int(min(MAX_TEXTURE_SIZE, max(tile) * int(np.ceil(np.sqrt(len(ref.udim_tiles))))))
+
+
+def _files_read(src: MeshData, tgt: MeshData, scratch: str) -> list[str]:
+    """Every file the morph read, once each, in a fixed order: the two layers, then each
+    texture (every UDIM tile) of the colour and the other inputs. A texture inside a .usdz is
+    covered by its package (the layer)."""
+    files = []
+    for mesh in (src, tgt):
+        refs = [mesh.texture] + [m.texture for m in mesh.material if m.texture is not None]
+        files.append(mesh.layer)
+        for ref in refs:
+            files += [p for _t, p in ref.udim_tiles] if ref.udim_tiles else [ref.resolved]
+    scratch = os.path.abspath(scratch) + os.sep
+    out, seen = [], set()
+    for f in map(os.path.abspath, files):
+        if f not in seen and not f.startswith(scratch) and os.path.isfile(f):
+            seen.add(f)
+            out.append(f)
+    return out
 
 
 def _tiles_of(name: str, pixels: np.ndarray, used: tuple[int, ...], grid: tuple[int, int], size: int):
@@ -205,6 +240,7 @@ def morph(
     tiled: bool = False,
     working_space: str = "lin_rec709",
     force: bool = False,
+    skip_unchanged: bool = False,
     debug_images: str | None = None,
     report: str | None = None,
     threads: int = 0,
@@ -253,6 +289,16 @@ def morph(
         raise UsageError(f"--read-memory-mb {read_memory_mb} is too small; the USD library alone needs about 1,200 MiB.")
     if not wait_lock >= 0:
         raise UsageError(f"--wait-lock {wait_lock} must be 0 or more seconds.")
+    state = digest.status(output, options) if skip_unchanged else "missing"
+    if state == "stale":  # made by usdmorph from other inputs or options: replace it
+        log.info("%s was made from other inputs or options: making it again", output)
+        force = options["force"] = True
+    if state == "current":
+        log.info("%s is up to date (its inputs and options are unchanged): skipped", output)
+        skipped = {"usdmorph": __version__, "output": output, "skipped": True, "job_digest": digest.recorded(output)[0]}
+        if report:
+            _write_json(report, skipped)
+        return MorphResult(output=output, textures=[], report=skipped)
     commit.check_output(output, [source, target, source_texture or "", target_texture or ""], force)
 
     schema.register()
@@ -266,7 +312,7 @@ def morph(
             commit.check_output(output, [source, target, source_texture or "", target_texture or ""], force)
             for name in commit.remove_stale_staging(output):
                 log.info("removed %s, left by an interrupted run", name)
-            result = _morph(**options, start=start, end=end, scratch=scratch)
+            result = _morph(**options, start=start, end=end, scratch=scratch, job_options=options)
             done = True
             return result
     finally:
@@ -276,8 +322,8 @@ def morph(
 
 def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar, source_texture, target_texture,
            source_colorspace, target_colorspace, uv_method, uv_blend, texture_size, padding, udim_out, udim_tiles, frames, fps, fallback_keys,
-           material_interface, filter, half, compression, tiled, working_space, force, debug_images, report, threads, read_timeout, read_memory_mb,
-           wait_lock, isolate, start, end, scratch) -> MorphResult:
+           material_interface, filter, half, compression, tiled, working_space, force, skip_unchanged, debug_images, report, threads, read_timeout, read_memory_mb,
+           wait_lock, isolate, start, end, scratch, job_options) -> MorphResult:
     timer = _Timer()
     with timer.step("read_meshes", f"reading {source} and {target}"):
         kwargs = dict(source=source, target=target, source_prim=source_prim, target_prim=target_prim, time=time,
@@ -348,6 +394,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
     with timer.step("warp", "warping both textures into the shared map"):
         for role, mesh, img in (("source", src, src_img), ("target", tgt, tgt_img)):
             # premultiplied in, straight out (usdmorph.channels)
+            progress.note(f"warping the {role} texture")
             input_tri = mesh.uv.corners()[tris.corners] / grids[role]  # UDIM space -> the mosaic
             premultiplied = warp_texture(img.pixels, coverage, input_tri, wrap=mesh.texture.wrap, filter=filter)
             warped[role] = channels.unpremultiply(premultiplied, layout)
@@ -385,6 +432,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
             def emit(name: str, pixels: np.ndarray, layout: str, metadata: dict) -> None:
                 """One EXR, or one per UDIM tile cut from the mosaic."""
                 for tile, file, cut in _tiles_of(name, pixels, used, grid, size):
+                    progress.note(f"writing {file}")
                     image_io.write_exr(staging.texture_path(file), cut, half=half, compression=compression, tiled=tiled,
                                        layout=layout, metadata={**metadata, **({"usdmorph:udimTile": str(tile)} if tile else {})})
 
@@ -415,6 +463,9 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
             plan = _stage_plan(output, src, tgt, shared, folder, names, keys, key_names, start, end, fps,
                                uv_method, uv_blend, uv_primvar, material_interface, working_space, layout, opacity,
                                extra, input_files, used)
+            read = _files_read(src, tgt, scratch)
+            plan.provenance[digest.DIGEST_ATTR] = digest.job_digest(read, job_options)
+            plan.provenance[digest.INPUTS_ATTR] = [_rel(f, out_dir) for f in read]
             write_stage(staging.stage_path, plan)
         with timer.step("verify", "verifying the written files in a fresh process"):
             staged = [os.path.join(staging.texture_dir, n) for n in texture_files]
@@ -466,6 +517,7 @@ def _morph(*, source, target, output, source_prim, target_prim, time, uv_primvar
         "fps": fps,
         "triangles": int(len(tris.corners)),
         "timings_s": timer.times,
+        "job_digest": plan.provenance[digest.DIGEST_ATTR],
     }
     if report:
         _write_json(report, result_report)

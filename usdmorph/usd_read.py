@@ -641,3 +641,22 @@ def read_mesh(
         time=time_text,
         material=material,
     )
+
+
+def job_record(output: str, digest_attr: str, inputs_attr: str) -> tuple[str, list[str]] | None:
+    """(digest, input files as absolute paths) a usdmorph output records (``digest.py``), or
+    None when it records none or does not open."""
+    try:
+        layer = Sdf.Layer.OpenAsAnonymous(output)
+    except Exception:  # noqa: BLE001 - an unreadable output is simply not up to date
+        return None
+    if layer is None:
+        return None
+    stage = Usd.Stage.Open(layer)
+    base = os.path.dirname(os.path.abspath(output))
+    for prim in stage.Traverse():
+        attr = prim.GetAttribute(digest_attr)
+        if attr and attr.Get():
+            files = prim.GetAttribute(inputs_attr).Get() or []
+            return str(attr.Get()), [os.path.normpath(os.path.join(base, f)) for f in files]
+    return None

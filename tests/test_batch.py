@@ -1,0 +1,132 @@
+"""usdmorph batch (issue 7): manifests, the local pool and a real Dask LocalCluster, retries,
+skipping what is up to date, and the summary."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+
+import pytest
+from conftest import run
+
+from usdmorph.errors import UsageError
+from usdmorph.manifest import read_manifest
+
+
+def _pairs(tmp_path, samples):
+    """Copies of the two sample pairs (so a test may edit them) and a JSON manifest of both."""
+    for name in ("box_to_sphere", "blob_to_peanut"):
+        shutil.copytree(os.path.join(samples, name), tmp_path / name)
+    rows = [{"source": "box_to_sphere/box.usda", "target": "box_to_sphere/sphere.usda", "output": "out/box.usdc",
+             "texture_size": 64, "frames": "1:24"},
+            {"source": "blob_to_peanut/blob.usda", "target": "blob_to_peanut/peanut.usda", "output": "out/blob.usdc",
+             "texture_size": 64, "filter": "bilinear", "material_interface": True}]
+    manifest = tmp_path / "jobs.json"
+    manifest.write_text(json.dumps(rows))
+    return manifest, rows
+
+
+def _digests(folder) -> dict:
+    out = {}
+    for d, _s, files in os.walk(folder):
+        for f in files:
+            path = os.path.join(d, f)
+            with open(path, "rb") as f:
+                out[os.path.relpath(path, folder)] = hashlib.sha256(f.read()).hexdigest()
+    return out
+
+
+def test_json_and_csv_manifests_give_the_same_rows(tmp_path, samples):
+    manifest, _rows = _pairs(tmp_path, samples)
+    csv = tmp_path / "jobs.csv"
+    csv.write_text("source,target,output,texture_size,frames,filter,material_interface\n"
+                   "box_to_sphere/box.usda,box_to_sphere/sphere.usda,out/box.usdc,64,1:24,,\n"
+                   "blob_to_peanut/blob.usda,blob_to_peanut/peanut.usda,out/blob.usdc,64,,bilinear,true\n")
+    a, b = read_manifest(str(manifest)), read_manifest(str(csv))
+    assert [r.argv() for r in a] == [r.argv() for r in b]
+    assert a[0].source == str(tmp_path / "box_to_sphere" / "box.usda")  # relative to the manifest
+    assert "--material-interface" in a[1].args and "--frames" not in a[1].args
+
+
+@pytest.mark.parametrize("row, message", [
+    ({"source": "a", "target": "b"}, r"row 1 has no output"),
+    ({"source": "a", "target": "b", "output": "c", "frmaes": "1:2"}, r"row 1 has an unknown option 'frmaes'"),
+    ({"source": "a", "target": "b", "output": "c", "filter": "sinc"}, r"row 1: argument --filter: invalid choice"),
+    ({"source": "a", "target": "b", "output": "c", "tiled": "maybe"}, r"row 1: tiled is a flag"),
+    ({"source": "a", "target": "b", "output": "c", "json": True}, r"row 1 sets 'json', which the batch sets"),
+])
+def test_a_bad_row_stops_the_batch_before_anything_runs(tmp_path, row, message):
+    manifest = tmp_path / "m.json"
+    manifest.write_text(json.dumps([row]))
+    with pytest.raises(UsageError, match=message):
+        read_manifest(str(manifest))
+
+
+def test_two_rows_writing_one_output_are_refused(tmp_path):
+    manifest = tmp_path / "m.json"
+    manifest.write_text(json.dumps([{"source": "a", "target": "b", "output": "o.usdc"}] * 2))
+    with pytest.raises(UsageError, match="rows 1 and 2 write the same output"):
+        read_manifest(str(manifest))
+
+
+def test_local_batch_makes_skips_and_remakes(tmp_path, samples, capsys):
+    manifest, _rows = _pairs(tmp_path, samples)
+    code, _out, err = run(["batch", manifest, "--workers", "2"], capsys)
+    assert code == 0, err
+    summary = json.loads((tmp_path / "jobs.summary.json").read_text())
+    assert summary["counts"] == {"ok": 2, "skipped": 0, "failed": 0}
+    assert "row  status" in err and "2 made, 0 up to date" in err
+    first = _digests(tmp_path / "out")
+
+    code, _out, err = run(["batch", manifest, "--workers", "2"], capsys)  # nothing changed: both skipped
+    assert code == 0 and json.loads((tmp_path / "jobs.summary.json").read_text())["counts"]["skipped"] == 2
+    assert _digests(tmp_path / "out") == first
+
+    # a new texture for one pair: that row is made again, the other is still up to date
+    tex = tmp_path / "blob_to_peanut" / "peanut.exr"
+    import OpenImageIO as oiio
+    half = oiio.ImageBufAlgo.mul(oiio.ImageBuf(str(tex)), 0.5)
+    assert half.write(str(tex))
+    code, out, err = run(["batch", manifest, "--workers", "1", "--json"], capsys)
+    assert code == 0, err
+    rows = {r["row"]: r for r in json.loads(out)["rows"]}
+    assert rows[1]["status"] == "skipped" and rows[2]["status"] == "ok"
+
+    code, out, err = run(["batch", manifest, "--force", "--json"], capsys)  # --force makes every row
+    assert code == 0 and json.loads(out)["counts"]["ok"] == 2
+
+
+def test_a_failing_row_does_not_stop_the_others_and_is_retried_only_when_it_may_pass(tmp_path, samples, capsys):
+    manifest, rows = _pairs(tmp_path, samples)
+    rows.append({"source": "missing.usda", "target": "box_to_sphere/sphere.usda", "output": "out/missing.usdc"})
+    manifest.write_text(json.dumps(rows))
+    # a run holding row 1's lock: exit 75, which a second try may pass
+    from usdmorph.commit import OutputLock
+
+    (tmp_path / "out").mkdir()
+    with OutputLock(str(tmp_path / "out" / "box.usdc")):
+        code, out, err = run(["batch", manifest, "--retries", "1", "--json", "--summary", tmp_path / "s.json"], capsys)
+    assert code == 1
+    result = {r["row"]: r for r in json.loads(out)["rows"]}
+    assert result[1]["status"] == "failed" and result[1]["exit_code"] == 75 and result[1]["attempts"] == 2
+    assert result[2]["status"] == "ok"
+    assert result[3]["exit_code"] == 66 and result[3]["attempts"] == 1 and "missing.usda" in result[3]["message"]
+    assert json.loads((tmp_path / "s.json").read_text())["counts"] == {"ok": 1, "skipped": 0, "failed": 2}
+    assert "trying again (1 of 1)" in err
+
+
+def test_a_dask_local_cluster_makes_the_same_files(tmp_path, samples, capsys):
+    pytest.importorskip("distributed")
+    manifest, _rows = _pairs(tmp_path, samples)
+    code, out, err = run(["batch", manifest, "--local-cluster", "2", "--json"], capsys)
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["executor"].startswith("dask LocalCluster, 2 workers") and summary["counts"]["ok"] == 2
+    dask_files = _digests(tmp_path / "out")
+    shutil.rmtree(tmp_path / "out")
+    code, out, err = run(["batch", manifest, "--workers", "2", "--json"], capsys)
+    assert code == 0, err
+    assert _digests(tmp_path / "out") == dask_files  # the same jobs, the same bytes
+    assert [r["job_digest"] for r in json.loads(out)["rows"]] == [r["job_digest"] for r in summary["rows"]]

@@ -1,0 +1,70 @@
+"""usdmorph preview (issue 7): the morph rendered by Mitsuba 3 on the CPU, checked against the
+surface colours the stage's textures and mix weight say, at t = 0, 0.5 and 1."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from builders import grid_mesh, similarity, write_mesh_layer, write_texture
+from conftest import run
+
+import usdmorph
+from usdmorph import image_io
+
+pytest.importorskip("mitsuba")
+
+RED, GREEN, BLUE = np.float32([0.8, 0.1, 0.1]), np.float32([0.1, 0.7, 0.2]), np.float32([0.1, 0.2, 0.7])
+
+
+def _morph(tmp_path):
+    """A flat square facing +z: the source painted red above v = 0.5 and green below, through
+    a turned UV map; the target blue all over."""
+    points, counts, indices, base = grid_mesh(4, 4)
+    uv_s = similarity(base, 90.0, 0.8)  # the source map turned a quarter: the square's y runs along -u
+    # each texel shows what the square has at the point mapped there: similarity turns (x, y)
+    # about (0.5, 0.5) by +90 degrees and scales by 0.8, so u - 0.5 = -0.8 (y - 0.5)
+    xs = (np.arange(64) + 0.5) / 64
+    u, _v = np.meshgrid(xs, 1.0 - xs)
+    y = 0.5 - (u - 0.5) / 0.8
+    s_tex = np.where((y > 0.5)[..., None], RED, GREEN).astype(np.float32)
+    folder = tmp_path / "in"
+    folder.mkdir()
+    s = write_mesh_layer(str(folder / "s.usda"), points, counts, indices, uv_s, None, "vertex",
+                         write_texture(str(folder / "s.exr"), s_tex), root="S")
+    t = write_mesh_layer(str(folder / "t.usda"), points, counts, indices, base, None, "vertex",
+                         write_texture(str(folder / "t.exr"), np.broadcast_to(BLUE, (64, 64, 3)).copy()), root="T")
+    out = tmp_path / "m.usdc"
+    usdmorph.morph(s, t, str(out), frames=(1, 25), texture_size=128)
+    return out
+
+
+def test_rendered_pixels_are_the_surface_colours(tmp_path, capsys):
+    out = _morph(tmp_path)
+    size = 64
+    code, _o, err = run(["preview", out, "-o", tmp_path / "sheet.png", "--times", "0,0.5,1", "--size", size,
+                         "--samples", 64, "--view", "front"], capsys)
+    assert code == 0, err
+    sheet = image_io.read_texture(str(tmp_path / "sheet.png")).pixels  # sRGB PNG back to linear
+    assert sheet.shape[:2] == (size, 3 * size + 2 * 8)
+    pics = [sheet[:, k * (size + 8): k * (size + 8) + size] for k in range(3)]
+    # the square fills the middle of each picture: rows 16-28 are its top half, 36-48 its bottom
+    top, bottom, cols = slice(17, 28), slice(37, 48), slice(17, 47)
+    want = {0: (RED, GREEN), 1: ((RED + BLUE) / 2, (GREEN + BLUE) / 2), 2: (BLUE, BLUE)}
+    for k, (w_top, w_bottom) in want.items():
+        for rows, colour in ((top, w_top), (bottom, w_bottom)):
+            region = pics[k][rows, cols].reshape(-1, 3)
+            np.testing.assert_allclose(np.median(region, axis=0), colour, atol=0.02, err_msg=f"picture {k}")
+            assert np.percentile(np.abs(region - colour).max(axis=1), 90) < 0.06
+    assert np.allclose(pics[0][1, 1], 1.0, atol=0.02)  # the sky is white
+
+
+def test_preview_refusals(tmp_path, capsys):
+    code, _o, err = run(["preview", tmp_path / "none.usdc", "-o", tmp_path / "s.png"], capsys)
+    assert code == 66 and "none.usdc" in err and "Traceback" not in err
+    code, _o, err = run(["preview", tmp_path / "none.usdc", "-o", tmp_path / "s.jpg"], capsys)
+    assert code == 64 and ".png" in err
+    (tmp_path / "s.png").write_bytes(b"x")
+    code, _o, err = run(["preview", tmp_path / "none.usdc", "-o", tmp_path / "s.png"], capsys)
+    assert code == 73 and "--force" in err
+    code, _o, err = run(["preview", tmp_path / "none.usdc", "-o", tmp_path / "t.png", "--times", "0,2"], capsys)
+    assert code == 64 and "fractions in [0, 1]" in err

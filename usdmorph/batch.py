@@ -1,0 +1,212 @@
+"""usdmorph batch: the rows of a manifest, each run as its own ``usdmorph morph`` process, on a
+local pool of N at a time or on the workers of a Dask distributed cluster.
+
+Both executors run the same function, ``run_row``, on the same arguments, so they make the
+same files. A row in its own process cannot take the others down when it crashes, and frees
+all its memory when it ends. Each row is run with ``--skip-unchanged`` (an output already made
+from the same inputs and options is skipped; one made from others is made again) unless the
+batch is ``--force``d, and retried after failures that may pass on a second try.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import asdict, dataclass
+
+from . import __version__, progress
+from .errors import ExitCode, UsageError
+from .manifest import Row
+
+log = logging.getLogger("usdmorph")
+
+#: exit codes that a second try cannot change: the command line or the inputs are wrong
+FINAL = frozenset({int(ExitCode.USAGE), int(ExitCode.DATA), int(ExitCode.NO_INPUT), int(ExitCode.CANT_CREATE)})
+
+_children: set = set()  # running row processes (local executor), ended when the batch is stopped
+_children_lock = threading.Lock()
+
+
+@dataclass
+class RowResult:
+    row: int
+    source: str
+    target: str
+    output: str
+    status: str  # "ok", "skipped" or "failed"
+    exit_code: int
+    attempts: int
+    seconds: float
+    message: str  # the last error line of a failed row, else ""
+    host: str
+    job_digest: str = ""
+
+
+def row_command(row: Row, force: bool, threads: int, report: str) -> list[str]:
+    """The morph command a row runs (a list for subprocess)."""
+    argv = [sys.executable, "-m", "usdmorph", *row.argv(), "--report", report, "--log-level", "warning", "--no-progress"]
+    argv += ["--force"] if force else ["--skip-unchanged"]
+    if threads:
+        argv += ["--threads", str(threads)]
+    return argv
+
+
+def run_row(row: Row, force: bool = False, retries: int = 0, threads: int = 0) -> RowResult:
+    """Run one row to its end, retrying up to ``retries`` times after a failure that is not
+    FINAL (a crash, a lock held by another run, an I/O error, memory). Runs on any worker."""
+    started = time.perf_counter()
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    if threads:  # numba reads its pool size when it starts
+        env["NUMBA_NUM_THREADS"] = str(threads)
+    code, message, report = 0, "", {}
+    attempt = 0
+    for attempt in range(1, retries + 2):
+        with tempfile.TemporaryDirectory(prefix="usdmorph-row-") as scratch:
+            path = os.path.join(scratch, "report.json")
+            code, stderr = _run(row_command(row, force, threads, path), env)
+            report = _read_json(path) if code == 0 else {}
+        message = "" if code == 0 else _last_error(stderr, code)
+        if code == 0 or code in FINAL:
+            break
+        if attempt <= retries:
+            log.warning("row %d failed (exit %d: %s); trying again (%d of %d)", row.number, code, message, attempt, retries)
+    status = "failed" if code else "skipped" if report.get("skipped") else "ok"
+    return RowResult(row=row.number, source=row.source, target=row.target, output=row.output, status=status,
+                     exit_code=code, attempts=attempt, seconds=round(time.perf_counter() - started, 3), message=message,
+                     host=socket.gethostname(), job_digest=str(report.get("job_digest", "")))
+
+
+def _run(argv: list[str], env: dict) -> tuple[int, str]:
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+    with _children_lock:
+        _children.add(proc)
+    try:
+        _out, err = proc.communicate()
+    finally:
+        with _children_lock:
+            _children.discard(proc)
+    code = proc.returncode
+    return (128 - code if code < 0 else code), err or ""  # killed by signal s: 128 + s, as a shell says
+
+
+def _last_error(stderr: str, code: int) -> str:
+    lines = [ln.strip() for ln in stderr.splitlines() if ln.strip()]
+    errors = [ln for ln in lines if ln.startswith("usdmorph: error:")]
+    if errors:
+        return errors[-1].removeprefix("usdmorph: error: ")
+    if code > 128:
+        return f"killed by signal {code - 128}" + (f" ({lines[-1]})" if lines else "")
+    return lines[-1] if lines else f"exit {code}"
+
+
+def _read_json(path: str) -> dict:
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return {}
+
+
+def stop_children() -> None:
+    """End the row processes still running (the batch was interrupted)."""
+    with _children_lock:
+        running = list(_children)
+    for proc in running:
+        proc.terminate()
+    for proc in running:
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+def run_local(rows: list[Row], workers: int, force: bool, retries: int, threads: int, done=None) -> list[RowResult]:
+    """``workers`` rows at a time on this machine."""
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    results = []
+    pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="usdmorph-row")
+    try:
+        futures = [pool.submit(run_row, row, force, retries, threads) for row in rows]
+        for future in as_completed(futures):
+            results.append(future.result())
+            if done:
+                done(results[-1])
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        stop_children()
+        raise
+    pool.shutdown(wait=True)
+    return sorted(results, key=lambda r: r.row)
+
+
+def run_dask(rows: list[Row], client, force: bool, retries: int, threads: int, done=None) -> list[RowResult]:
+    """The rows as tasks of a Dask distributed ``client``: each a ``run_row`` call on a worker,
+    which must see the same paths (shared storage) and have usdmorph installed."""
+    from distributed import as_completed
+
+    futures = [client.submit(run_row, row, force, retries, threads, key=f"usdmorph-row-{row.number}-{os.getpid()}-{time.time_ns()}",
+                             pure=False) for row in rows]
+    results = []
+    try:
+        for future in as_completed(futures):
+            results.append(future.result())
+            if done:
+                done(results[-1])
+    except BaseException:
+        client.cancel(futures)
+        raise
+    return sorted(results, key=lambda r: r.row)
+
+
+def open_cluster(scheduler: str | None, local_cluster: int | None):
+    """(client, cluster or None, description) for ``--scheduler`` or ``--local-cluster``."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise UsageError("--scheduler and --local-cluster need Dask distributed; "
+                         "pip install 'usdmorph[farm]' (or distributed).") from None
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as exc:
+            raise UsageError(f"cannot reach the Dask scheduler at {scheduler!r} ({exc}); check the address.") from None
+        return client, None, f"dask {scheduler}"
+    cluster = LocalCluster(n_workers=local_cluster, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None)
+    return Client(cluster), cluster, f"dask LocalCluster, {local_cluster} workers"
+
+
+def summary(manifest: str, executor: str, results: list[RowResult], seconds: float) -> dict:
+    counts = {s: sum(r.status == s for r in results) for s in ("ok", "skipped", "failed")}
+    return {"usdmorph": __version__, "manifest": os.path.abspath(manifest), "executor": executor,
+            "seconds": round(seconds, 3), "counts": counts, "rows": [asdict(r) for r in results]}
+
+
+def table(results: list[RowResult]) -> list[str]:
+    """The summary as text lines, one per row."""
+    lines = [f"{'row':>4}  {'status':<8} {'exit':>4} {'tries':>5} {'seconds':>8}  output / error"]
+    for r in results:
+        detail = r.output if r.status != "failed" else f"{r.output}: {r.message}"
+        lines.append(f"{r.row:>4}  {r.status:<8} {r.exit_code:>4} {r.attempts:>5} {r.seconds:>8.1f}  {detail}")
+    return lines
+
+
+def with_progress(total: int, enabled: bool):
+    """(context manager, callback per finished row) for a bar over the rows."""
+    ctx = progress.steps(enabled=enabled, total=total, unit="row", what="batch")
+
+    def done(result: RowResult) -> None:
+        level = logging.WARNING if result.status == "failed" else logging.INFO
+        log.log(level, "row %d %s in %.1f s: %s%s", result.row, result.status, result.seconds, result.output,
+                f" ({result.message})" if result.message else "")
+        progress.advance(f"row {result.row} {result.status}")
+
+    return ctx, done
