@@ -98,6 +98,23 @@ def test_local_batch_makes_skips_and_remakes(tmp_path, samples, capsys):
     assert code == 0 and json.loads(out)["counts"]["ok"] == 2
 
 
+def test_a_rows_own_report_and_threads_win(tmp_path, samples, capsys):
+    from usdmorph.batch import row_command
+
+    manifest, rows = _pairs(tmp_path, samples)
+    rows[0].update(report="reports/box.json", threads=1)
+    (tmp_path / "reports").mkdir()
+    manifest.write_text(json.dumps(rows))
+    row = read_manifest(str(manifest))[0]
+    argv = row_command(row, False, 2, "/tmp/x.json")
+    assert argv.count("--report") == 1 and argv.count("--threads") == 1
+    assert argv[argv.index("--threads") + 1] == "1"
+    code, out, err = run(["batch", manifest, "--json"], capsys)
+    assert code == 0, err
+    digest = json.loads((tmp_path / "reports" / "box.json").read_text())["job_digest"]
+    assert json.loads(out)["rows"][0]["job_digest"] == digest
+
+
 def test_a_failing_row_does_not_stop_the_others_and_is_retried_only_when_it_may_pass(tmp_path, samples, capsys):
     manifest, rows = _pairs(tmp_path, samples)
     rows.append({"source": "missing.usda", "target": "box_to_sphere/sphere.usda", "output": "out/missing.usdc"})

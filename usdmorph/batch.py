@@ -50,12 +50,20 @@ class RowResult:
 
 
 def row_command(row: Row, force: bool, threads: int, report: str) -> list[str]:
-    """The morph command a row runs (a list for subprocess)."""
-    argv = [sys.executable, "-m", "usdmorph", *row.argv(), "--report", report, "--log-level", "warning", "--no-progress"]
+    """The morph command a row runs (a list for subprocess). A row's own --report and
+    --threads win over the batch's."""
+    argv = [sys.executable, "-m", "usdmorph", *row.argv(), "--log-level", "warning", "--no-progress"]
+    if "--report" not in row.args:
+        argv += ["--report", report]
     argv += ["--force"] if force else ["--skip-unchanged"]
-    if threads:
+    if threads and "--threads" not in row.args:
         argv += ["--threads", str(threads)]
     return argv
+
+
+def _report_path(row: Row, default: str) -> str:
+    args = list(row.args)
+    return args[args.index("--report") + 1] if "--report" in args else default
 
 
 def run_row(row: Row, force: bool = False, retries: int = 0, threads: int = 0) -> RowResult:
@@ -71,7 +79,7 @@ def run_row(row: Row, force: bool = False, retries: int = 0, threads: int = 0) -
         with tempfile.TemporaryDirectory(prefix="usdmorph-row-") as scratch:
             path = os.path.join(scratch, "report.json")
             code, stderr = _run(row_command(row, force, threads, path), env)
-            report = _read_json(path) if code == 0 else {}
+            report = _read_json(_report_path(row, path)) if code == 0 else {}
         message = "" if code == 0 else _last_error(stderr, code)
         if code == 0 or code in FINAL:
             break
