@@ -36,7 +36,8 @@ def test_cli_morphs_and_reports(tmp_path, samples, capsys):
     assert data["shared_uv"]["flipped_triangles"] == 0
     assert data["source"]["texture"]["size"] == [256, 256] and data["texture_size"] == [256, 256]
     assert set(data["timings_s"]) >= {"read_meshes", "read_textures", "shared_uv", "warp", "write"}
-    assert {"uv_maps.png", "source_uv.png", "shared_uv_source.png"} <= set(os.listdir(tmp_path / "pics"))
+    assert {"uv_maps.png", "source_uv.png", "shared_uv_source.png", "source_warped.png", "target_warped.png"} <= set(
+        os.listdir(tmp_path / "pics"))
     assert stdout == ""  # the report goes to stdout only with --json
 
 

@@ -68,3 +68,38 @@ def test_preview_refusals(tmp_path, capsys):
     assert code == 73 and "--force" in err
     code, _o, err = run(["preview", tmp_path / "none.usdc", "-o", tmp_path / "t.png", "--times", "0,2"], capsys)
     assert code == 64 and "fractions in [0, 1]" in err
+
+
+def test_corner_normals_keep_creases_and_smooth_curves():
+    from usdmorph.preview import corner_normals
+
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    tris = np.array([t for q in quads for t in ((q[0], q[1], q[2]), (q[0], q[2], q[3]))])
+    p = corners[tris]
+    face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    face /= np.linalg.norm(face, axis=1, keepdims=True)
+    np.testing.assert_allclose(corner_normals(corners, tris), np.repeat(face[:, None], 3, axis=1), atol=1e-12)
+    # a finely cut sphere: each corner's normal is its point's radius, to a degree
+    rings, segs = 24, 48
+    th, ph = np.meshgrid(np.linspace(0.1, np.pi - 0.1, rings), np.linspace(0, 2 * np.pi, segs, endpoint=False))
+    pts = np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], -1).reshape(-1, 3)
+    idx = np.arange(segs * rings).reshape(segs, rings)
+    a, b = idx[:, :-1], np.roll(idx, -1, axis=0)[:, :-1]
+    c, d = np.roll(idx, -1, axis=0)[:, 1:], idx[:, 1:]
+    tri = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
+    n = corner_normals(pts, tri)
+    ring = tri % rings
+    inner = (ring > 0) & (ring < rings - 1)  # the open rim's normals lean inwards, as they should
+    cos = np.abs(np.einsum("tij,tij->ti", n, pts[tri]))[inner]
+    assert np.degrees(np.arccos(np.clip(cos.min(), -1, 1))) < 1.0
+
+
+def test_studio_lighting_shades_the_shape(tmp_path, capsys):
+    out = _morph(tmp_path)
+    code, _o, err = run(["preview", out, "-o", tmp_path / "s.png", "--times", "0", "--size", 96, "--samples", 8,
+                         "--lighting", "studio"], capsys)
+    assert code == 0, err
+    pic = image_io.read_texture(str(tmp_path / "s.png")).pixels
+    assert pic.shape[0] == 96 + 22  # the picture over its label
+    assert not np.allclose(pic[20:28, 20:40].mean(axis=(0, 1)), RED, atol=0.05)  # lit, not the bare colour

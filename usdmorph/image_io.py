@@ -340,6 +340,14 @@ def read_display_rgba(path: str, color_space: str = "") -> np.ndarray:
     return np.concatenate([rgb, a], axis=2)
 
 
+def text_strip(width: int, height: int, text: str, size: int = 14) -> np.ndarray:
+    """(height, width, 3) float32: ``text`` in black on white, in OpenImageIO's own font."""
+    buf = oiio.ImageBuf(oiio.ImageSpec(width, height, 3, "float"))
+    oiio.ImageBufAlgo.fill(buf, (1.0, 1.0, 1.0))
+    oiio.ImageBufAlgo.render_text(buf, 4, (height + size) // 2 - 2, text, size, "", (0.0, 0.0, 0.0))
+    return np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(height, width, 3)
+
+
 def verify_exr(path: str, size: tuple[int, int]) -> None:
     """Re-open a written EXR and decode it whole, every MIP level: the file on disk is complete
     and of ``size``."""

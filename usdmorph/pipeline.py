@@ -618,7 +618,8 @@ def _write_json(path: str, data: dict) -> None:
 def write_debug_images(folder: str, src: MeshData, tgt: MeshData, src_img: Image, tgt_img: Image,
                        shared: SharedUV, tris, warped: dict, size: int = 512, extra=(), grids=None) -> list[str]:
     """The pictures a person checks first: the three UV layouts over their textures, the
-    warped textures, and each other textured input of the material warped (``<input>_source.png``,
+    warped textures (with the shared map over them, and as written: ``<role>_warped.png``), and
+    each other textured input of the material warped (``<input>_source.png``,
     ``<input>_target.png``; data inputs shown as stored, 0 black and 1 white)."""
     os.makedirs(folder, exist_ok=True)
     grids = grids or {"source": 1.0, "target": 1.0}
@@ -637,6 +638,10 @@ def write_debug_images(folder: str, src: MeshData, tgt: MeshData, src_img: Image
     for name, img in pics.items():
         path = os.path.join(folder, name)
         image_io.write_png(path, img)
+        written.append(path)
+    for role in ("source", "target"):  # the warped textures themselves, as written (UDIM tiles side by side)
+        path = os.path.join(folder, f"{role}_warped.png")
+        image_io.write_png(path, channels.display_rgb(warped[role], src_img.channels, premultiplied=False))
         written.append(path)
     for ch in extra:
         for role, img in zip(("source", "target"), ch.pixels):

@@ -5,7 +5,8 @@ the mesh at that time as the stage's MaterialX network says: the two warped imag
 reads (per UDIM tile where it reads tiles), blended by the mix weight at that time
 (``ND_mix``: bg (1 - w) + fg w), on a two-sided diffuse surface, masked by the alpha where the
 opacity is the colour's alpha. The light is a uniform white sky of radiance 1, so a surface
-that sees all of it (anything convex) renders as exactly its colour: what the tests check.
+that sees all of it (anything convex) renders as exactly its colour: what the tests check;
+"studio" lighting adds a sun to show the shape, at the price of exact colours.
 The camera frames the mesh over the whole morph, so the pictures line up.
 """
 
@@ -28,6 +29,7 @@ log = logging.getLogger("usdmorph")
 VIEWS = {"front": (0.0, 0.0, 1.0), "side": (1.0, 0.0, 0.0), "top": (0.0, 1.0, 0.0), "three-quarter": (0.8, 0.45, 1.0)}
 FOV_DEGREES = 35.0
 GAP = 8  # white pixels between the pictures of the sheet
+LABEL = 22  # rows of the label under each picture: its time, frame and mix weight
 
 
 def _mitsuba():
@@ -53,15 +55,33 @@ def _texture(images: list) -> tuple[np.ndarray, np.ndarray]:
     return mosaic, np.array([float(cols), float(rows)])
 
 
-def _normals(points: np.ndarray, tri_points: np.ndarray) -> np.ndarray:
-    """Smooth per-point normals (area-weighted face normals)."""
+def corner_normals(points: np.ndarray, tri_points: np.ndarray, crease_degrees: float = 40.0) -> np.ndarray:
+    """(t, 3, 3) a normal per triangle corner: the area-weighted mean of the normals of the
+    triangles around its point that turn less than ``crease_degrees`` from its own, so curved
+    surfaces shade smooth and a box's edges stay sharp."""
     p = points[tri_points]
-    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    acc = np.zeros_like(points)
-    for j in range(3):
-        np.add.at(acc, tri_points[:, j], n)
-    length = np.linalg.norm(acc, axis=1, keepdims=True)
-    return np.where(length > 0, acc / np.where(length > 0, length, 1.0), [0.0, 0.0, 1.0])
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # twice the area, along the normal
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    unit = np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
+    t = len(tri_points)
+    corner_pt = tri_points.reshape(-1)
+    corner_tri = np.repeat(np.arange(t), 3)
+    order = np.argsort(corner_pt, kind="stable")
+    pts_sorted = corner_pt[order]
+    starts = np.searchsorted(pts_sorted, np.arange(len(points)))
+    counts = np.searchsorted(pts_sorted, np.arange(len(points)), side="right") - starts
+    # every (corner, triangle around the corner's point) pair
+    per_corner = counts[corner_pt]
+    corner_of_pair = np.repeat(np.arange(3 * t), per_corner)
+    offset = np.arange(len(corner_of_pair)) - np.repeat(np.cumsum(per_corner) - per_corner, per_corner)
+    other = corner_tri[order[starts[corner_pt][corner_of_pair] + offset]]
+    own = corner_tri[corner_of_pair]
+    keep = np.einsum("ij,ij->i", unit[own], unit[other]) >= np.cos(np.radians(crease_degrees))
+    out = np.zeros((3 * t, 3))
+    np.add.at(out, corner_of_pair[keep], n[other[keep]])
+    norm = np.linalg.norm(out, axis=1, keepdims=True)
+    out = np.where(norm > 0, out / np.where(norm > 0, norm, 1.0), np.repeat(unit, 3, axis=0))
+    return out.reshape(t, 3, 3)
 
 
 def _camera(all_points: np.ndarray, view: str, up_axis: str):
@@ -81,7 +101,27 @@ def _camera(all_points: np.ndarray, view: str, up_axis: str):
     return centre + d * distance, centre, up
 
 
-def render_frames(scene: dict, size: int = 320, samples: int = 16, view: str = "three-quarter") -> list[np.ndarray]:
+LIGHTING = ("sky", "studio")
+
+
+def _lights(lighting: str, origin: np.ndarray, target: np.ndarray, up: np.ndarray) -> dict:
+    """"sky": a uniform white sky of radiance 1 (a surface that sees all of it shows exactly its
+    colour); "studio": a dimmer sky and a sun from above the camera's left shoulder, which shows
+    the shape but not the exact colours."""
+    if lighting == "sky":
+        return {"sky": {"type": "constant", "radiance": {"type": "rgb", "value": 1.0}}}
+    view = target - origin
+    view /= np.linalg.norm(view)
+    left = np.cross(up, -view)
+    left /= np.linalg.norm(left)
+    towards = -(0.6 * -view + 0.55 * up + 0.45 * left)  # the direction the sunlight travels
+    return {"sky": {"type": "constant", "radiance": {"type": "rgb", "value": 0.45}},
+            "sun": {"type": "directional", "direction": (towards / np.linalg.norm(towards)).tolist(),
+                    "irradiance": {"type": "rgb", "value": 1.6}}}
+
+
+def render_frames(scene: dict, size: int = 320, samples: int = 16, view: str = "three-quarter",
+                  lighting: str = "sky") -> list[np.ndarray]:
     """Each frame of ``scene`` (``usd_scene.read_scene``) rendered: (size, size, 3) linear RGB."""
     mi = _mitsuba()
     import drjit as dr
@@ -115,7 +155,7 @@ def render_frames(scene: dict, size: int = 320, samples: int = 16, view: str = "
         params = mi.traverse(mesh)
         pts = frame["points"]
         params["vertex_positions"] = dr.scalar.ArrayXf(pts[tri_points].reshape(-1).astype(np.float32))
-        params["vertex_normals"] = dr.scalar.ArrayXf(_normals(pts, tri_points)[tri_points].reshape(-1).astype(np.float32))
+        params["vertex_normals"] = dr.scalar.ArrayXf(corner_normals(pts, tri_points).reshape(-1).astype(np.float32))
         params["vertex_texcoords"] = dr.scalar.ArrayXf(tri_st.reshape(-1).astype(np.float32))
         params["faces"] = dr.scalar.ArrayXu(faces)
         params.update()
@@ -129,24 +169,27 @@ def render_frames(scene: dict, size: int = 320, samples: int = 16, view: str = "
             bsdf = {"type": "mask", "opacity": opacity, "bsdf": bsdf}
         mesh.set_bsdf(mi.load_dict(bsdf))
         world = mi.load_dict({"type": "scene", "integrator": {"type": "path", "max_depth": 4}, "sensor": sensor,
-                              "sky": {"type": "constant", "radiance": {"type": "rgb", "value": 1.0}}, "morph": mesh})
+                              **_lights(lighting, origin, target, up), "morph": mesh})
         pictures.append(np.asarray(mi.render(world, spp=samples, seed=0), dtype=np.float32)[..., :3])
         log.info("rendered t = %.3g (frame %g, mix weight %.3f)", frame["fraction"], frame["time"], w)
     return pictures
 
 
-def sheet(pictures: list[np.ndarray]) -> np.ndarray:
-    h = pictures[0].shape[0]
+def sheet(pictures: list[np.ndarray], labels: list[str] | None = None) -> np.ndarray:
+    """The pictures side by side, GAP white pixels apart, each over its label (LABEL rows)."""
+    h, w = pictures[0].shape[:2]
     parts = []
     for k, pic in enumerate(pictures):
         if k:
-            parts.append(np.ones((h, GAP, 3), np.float32))
+            parts.append(np.ones((h + (LABEL if labels else 0), GAP, 3), np.float32))
+        if labels:
+            pic = np.concatenate([pic, image_io.text_strip(w, LABEL, labels[k])], axis=0)
         parts.append(pic)
     return np.concatenate(parts, axis=1)
 
 
 def contact_sheet(stage: str, output: str, times=(0.0, 0.25, 0.5, 0.75, 1.0), size: int = 320, samples: int = 16,
-                  view: str = "three-quarter", force: bool = False) -> str:
+                  view: str = "three-quarter", force: bool = False, lighting: str = "sky") -> str:
     """Render ``stage`` at ``times`` (fractions of its frame range) into the PNG ``output``."""
     if not output.lower().endswith(".png"):
         raise UsageError(f"-o {output!r} must be a .png file.")
@@ -161,10 +204,12 @@ def contact_sheet(stage: str, output: str, times=(0.0, 0.25, 0.5, 0.75, 1.0), si
                          what="reading", path=stage)
     log.info("rendering %s at %d times, %dx%d, %d samples per pixel (Mitsuba 3, CPU)", scene["prim"], len(times),
              size, size, samples)
-    pictures = render_frames(scene, size, samples, view)
+    pictures = render_frames(scene, size, samples, view, lighting)
     tmp = os.path.join(folder, f".{os.path.basename(output)}.{os.getpid()}.tmp.png")
     try:
-        image_io.write_png(tmp, sheet(pictures))
+        labels = [f"t {f['fraction']:g}  frame {f['time']:g}  mix {f['weight']:.3f}" if size >= 240
+                  else f"t {f['fraction']:g}  frame {f['time']:g}" for f in scene["frames"]]
+        image_io.write_png(tmp, sheet(pictures, labels if size >= 96 else None))
         os.replace(tmp, output)
     finally:
         if os.path.exists(tmp):

@@ -25,6 +25,9 @@ def build_preview_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=16, metavar="N", help="samples per pixel (default 16)")
     p.add_argument("--view", default="three-quarter", choices=["front", "side", "top", "three-quarter"],
                    help="where the camera looks from (default: three-quarter)")
+    p.add_argument("--lighting", default="sky", choices=["sky", "studio"],
+                   help="sky: a uniform white sky, every surface shows exactly its colour (default); "
+                   "studio: a dimmer sky and a sun, which shows the shape")
     p.add_argument("--force", action="store_true", help="replace an existing sheet")
     add_logging(p)
     return p
@@ -44,6 +47,6 @@ def run_preview_command(args: argparse.Namespace, logger: logging.Logger) -> tup
     if not 1 <= args.samples <= 4096:
         raise UsageError(f"--samples {args.samples} must lie in [1, 4096].")
     sheet = contact_sheet(args.stage, args.output, times=times, size=args.size, samples=args.samples, view=args.view,
-                          force=args.force)
+                          force=args.force, lighting=args.lighting)
     logger.info("wrote %s (%d pictures)", sheet, len(times))
     return int(ExitCode.OK), None
