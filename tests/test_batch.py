@@ -147,3 +147,67 @@ def test_a_dask_local_cluster_makes_the_same_files(tmp_path, samples, capsys):
     assert code == 0, err
     assert _digests(tmp_path / "out") == dask_files  # the same jobs, the same bytes
     assert [r["job_digest"] for r in json.loads(out)["rows"]] == [r["job_digest"] for r in summary["rows"]]
+
+    # a scheduler that is already running, reached by its address
+    from distributed import LocalCluster
+
+    shutil.rmtree(tmp_path / "out")
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None) as cluster:
+        code, out, err = run(["batch", manifest, "--scheduler", cluster.scheduler_address, "--json"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["executor"] == f"dask {cluster.scheduler_address}"
+    assert _digests(tmp_path / "out") == dask_files
+
+
+def test_an_unreachable_scheduler_is_a_usage_error(monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    from usdmorph.batch import open_cluster
+
+    def refuse(address, timeout):
+        raise OSError(f"Timed out trying to connect to {address} after {timeout}")
+
+    monkeypatch.setattr(distributed, "Client", refuse)
+    with pytest.raises(UsageError, match=r"cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'.*check the address"):
+        open_cluster("tcp://127.0.0.1:9", None)
+
+
+def _row_processes(marker: str) -> list[int]:
+    pids = []
+    for pid in os.listdir("/proc"):
+        if pid.isdigit():
+            try:
+                with open(f"/proc/{pid}/cmdline", "rb") as f:
+                    cmd = f.read().replace(b"\0", b" ").decode(errors="replace")
+            except OSError:
+                continue
+            if " morph " in cmd and marker in cmd:
+                pids.append(int(pid))
+    return pids
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc to find the row processes")
+def test_sigterm_stops_the_running_rows(tmp_path, samples):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    manifest, rows = _pairs(tmp_path, samples)
+    for r in rows:
+        r["texture_size"] = 4096  # long enough to be caught running
+    manifest.write_text(json.dumps(rows))
+    proc = subprocess.Popen([sys.executable, "-m", "usdmorph", "batch", str(manifest), "--workers", "2"],
+                            stderr=subprocess.PIPE, text=True)
+    marker = str(tmp_path / "out")
+    deadline = time.time() + 60
+    while not _row_processes(marker) and time.time() < deadline:
+        time.sleep(0.1)
+    assert _row_processes(marker), "no row process started"
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    _out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143 and "the running ones were stopped" in err
+    time.sleep(0.5)
+    assert _row_processes(marker) == []
+    left = [os.path.join(d, f) for d, ds, fs in os.walk(tmp_path / "out") for f in fs + ds]
+    assert left == [], left  # no output, no staging folder, no lock

@@ -103,3 +103,28 @@ def test_studio_lighting_shades_the_shape(tmp_path, capsys):
     pic = image_io.read_texture(str(tmp_path / "s.png")).pixels
     assert pic.shape[0] == 96 + 22  # the picture over its label
     assert not np.allclose(pic[20:28, 20:40].mean(axis=(0, 1)), RED, atol=0.05)  # lit, not the bare colour
+
+
+@pytest.mark.assets
+def test_preview_of_a_real_model(tmp_path, capsys):
+    """Spot against its rotated, tinted copy: the sheet shows the cow, tinted more as t grows."""
+    import os
+    import sys
+
+    from conftest import ASSETS, ROOT
+
+    if not os.path.isdir(ASSETS):
+        pytest.skip(f"no public models at {ASSETS}")
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    import try_assets
+
+    row = try_assets.run_one("spot", "similar", str(tmp_path / "work"), 256, str(tmp_path / "out"))
+    assert row["exit"] == 0, row
+    stage = tmp_path / "out" / "spot_similar_arap" / "spot_similar.usdc"
+    code, _o, err = run(["preview", stage, "-o", tmp_path / "s.png", "--times", "0,1", "--size", 64, "--samples", 4],
+                        capsys)
+    assert code == 0, err
+    sheet = image_io.read_texture(str(tmp_path / "s.png")).pixels
+    pics = [sheet[:, :64], sheet[:, 72:136]]
+    cow = [np.any(p < 0.9, axis=2) for p in pics]  # not the white sky
+    assert all(0.05 < c.mean() < 0.8 for c in cow)
