@@ -119,8 +119,10 @@ def test_udim_out_three_tiles_round_trip(tmp_path):
     t = write_mesh_layer(str(folder / "t.usda"), points, counts, indices, base * 0.8 + 0.1, None, "vertex", t_tex, root="T",
                          inputs={"roughness": (rough, "r")})
     out = tmp_path / "m.usda"
-    r = usdmorph.morph(s, t, str(out), frames=(1, 24), udim_out=True, udim_tiles=3)
+    r = usdmorph.morph(s, t, str(out), frames=(1, 24), udim_out=True, udim_tiles=3, debug_images=str(tmp_path / "pics"))
     assert r.report["udim_tiles"] == [1001, 1002, 1003] and r.report["texture_size"] == [TILE, TILE]
+    pic = image_io.read_texture(str(tmp_path / "pics" / "shared_uv_source.png"))
+    assert (pic.width, pic.height) == (3 * 512, 512)  # the three tiles side by side, not squeezed
     out_stage = Usd.Stage.Open(str(out))
     assert morph_stage_errors(out_stage, points, points, 1, 24) == []
     # the other inputs come out as tiles too, read per tile in MaterialX and through <UDIM> in the fallback

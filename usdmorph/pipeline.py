@@ -626,12 +626,15 @@ def write_debug_images(folder: str, src: MeshData, tgt: MeshData, src_img: Image
     s_tri = src.uv.corners()[tris.corners] / grids["source"]  # a UDIM map drawn over its mosaic
     t_tri = tgt.uv.corners()[tris.corners] / grids["target"]
     u_tri = shared.corners()[tris.corners] / grids.get("shared", 1.0)  # UDIM tiles drawn side by side
+    aspect = warped["source"].shape[1] / warped["source"].shape[0]
     s_val, t_val, u_val = (x[tris.corners] for x in (src.uv.corner_index, tgt.uv.corner_index, shared.corner_index))
     pics = {
-        "source_uv.png": draw_uv_layout(channels.display_rgb(src_img.pixels, src_img.channels), s_tri, size, s_val),
-        "target_uv.png": draw_uv_layout(channels.display_rgb(tgt_img.pixels, tgt_img.channels), t_tri, size, t_val),
-        "shared_uv_source.png": draw_uv_layout(channels.display_rgb(warped["source"], src_img.channels, premultiplied=False), u_tri, size, u_val),
-        "shared_uv_target.png": draw_uv_layout(channels.display_rgb(warped["target"], tgt_img.channels, premultiplied=False), u_tri, size, u_val),
+        "source_uv.png": draw_uv_layout(channels.display_rgb(src_img.pixels, src_img.channels), s_tri, size, s_val,
+                                        src_img.width / src_img.height),
+        "target_uv.png": draw_uv_layout(channels.display_rgb(tgt_img.pixels, tgt_img.channels), t_tri, size, t_val,
+                                        tgt_img.width / tgt_img.height),
+        "shared_uv_source.png": draw_uv_layout(channels.display_rgb(warped["source"], src_img.channels, premultiplied=False), u_tri, size, u_val, aspect),
+        "shared_uv_target.png": draw_uv_layout(channels.display_rgb(warped["target"], tgt_img.channels, premultiplied=False), u_tri, size, u_val, aspect),
     }
     pics["uv_maps.png"] = side_by_side([pics["source_uv.png"], pics["target_uv.png"], pics["shared_uv_source.png"], pics["shared_uv_target.png"]])
     written = []
