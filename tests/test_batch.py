@@ -73,8 +73,10 @@ def test_two_rows_writing_one_output_are_refused(tmp_path):
 
 def test_local_batch_makes_skips_and_remakes(tmp_path, samples, capsys):
     manifest, _rows = _pairs(tmp_path, samples)
-    code, _out, err = run(["batch", manifest, "--workers", "2"], capsys)
+    code, _out, err = run(["batch", manifest, "--workers", "2", "--log-dir", tmp_path / "logs"], capsys)
     assert code == 0, err
+    for n in (1, 2):  # each row's own log, at debug level
+        assert " INFO building the shared UV map" in (tmp_path / "logs" / f"row{n:04d}.log").read_text()
     summary = json.loads((tmp_path / "jobs.summary.json").read_text())
     assert summary["counts"] == {"ok": 2, "skipped": 0, "failed": 0}
     assert "row  status" in err and "2 made, 0 up to date" in err
@@ -211,3 +213,15 @@ def test_sigterm_stops_the_running_rows(tmp_path, samples):
     assert _row_processes(marker) == []
     left = [os.path.join(d, f) for d, ds, fs in os.walk(tmp_path / "out") for f in fs + ds]
     assert left == [], left  # no output, no staging folder, no lock
+
+
+def test_a_rows_warnings_reach_the_summary(monkeypatch, tmp_path):
+    from usdmorph import batch
+    from usdmorph.manifest import Row
+
+    monkeypatch.setattr(batch, "_run", lambda argv, env: (0, "usdmorph: UDIM tiles 1003 of <x> do not exist\n"))
+    result = batch.run_row(Row(1, "a.usda", "b.usda", str(tmp_path / "o.usdc"), ()))
+    assert result.status == "ok" and result.warnings == ["UDIM tiles 1003 of <x> do not exist"]
+    monkeypatch.setattr(batch, "_run", lambda argv, env: (65, "usdmorph: a warning\nusdmorph: error: bad input: broken\n"))
+    result = batch.run_row(Row(1, "a.usda", "b.usda", str(tmp_path / "o.usdc"), ()), retries=3)
+    assert result.attempts == 1 and result.message == "bad input: broken" and result.warnings == ["a warning"]

@@ -47,12 +47,20 @@ class RowResult:
     message: str  # the last error line of a failed row, else ""
     host: str
     job_digest: str = ""
+    warnings: list[str] | None = None  # what the row's morph warned about (flipped triangles, missing tiles, ...)
+    log: str = ""  # the row's own log file (--log-dir), if any
 
 
-def row_command(row: Row, force: bool, threads: int, report: str) -> list[str]:
+def row_log(row: Row, log_dir: str | None) -> str:
+    return os.path.join(log_dir, f"row{row.number:04d}.log") if log_dir else ""
+
+
+def row_command(row: Row, force: bool, threads: int, report: str, log_dir: str | None = None) -> list[str]:
     """The morph command a row runs (a list for subprocess). A row's own --report and
     --threads win over the batch's."""
     argv = [sys.executable, "-m", "usdmorph", *row.argv(), "--log-level", "warning", "--no-progress"]
+    if log_dir:
+        argv += ["--log-file", row_log(row, log_dir)]
     if "--report" not in row.args:
         argv += ["--report", report]
     argv += ["--force"] if force else ["--skip-unchanged"]
@@ -66,7 +74,7 @@ def _report_path(row: Row, default: str) -> str:
     return args[args.index("--report") + 1] if "--report" in args else default
 
 
-def run_row(row: Row, force: bool = False, retries: int = 0, threads: int = 0) -> RowResult:
+def run_row(row: Row, force: bool = False, retries: int = 0, threads: int = 0, log_dir: str | None = None) -> RowResult:
     """Run one row to its end, retrying up to ``retries`` times after a failure that is not
     FINAL (a crash, a lock held by another run, an I/O error, memory). Runs on any worker."""
     started = time.perf_counter()
@@ -78,7 +86,7 @@ def run_row(row: Row, force: bool = False, retries: int = 0, threads: int = 0) -
     for attempt in range(1, retries + 2):
         with tempfile.TemporaryDirectory(prefix="usdmorph-row-") as scratch:
             path = os.path.join(scratch, "report.json")
-            code, stderr = _run(row_command(row, force, threads, path), env)
+            code, stderr = _run(row_command(row, force, threads, path, log_dir), env)
             report = _read_json(_report_path(row, path)) if code == 0 else {}
         message = "" if code == 0 else _last_error(stderr, code)
         if code == 0 or code in FINAL:
@@ -86,9 +94,12 @@ def run_row(row: Row, force: bool = False, retries: int = 0, threads: int = 0) -
         if attempt <= retries:
             log.warning("row %d failed (exit %d: %s); trying again (%d of %d)", row.number, code, message, attempt, retries)
     status = "failed" if code else "skipped" if report.get("skipped") else "ok"
+    warnings = [ln.removeprefix("usdmorph: ").strip() for ln in stderr.splitlines()
+                if ln.startswith("usdmorph: ") and not ln.startswith("usdmorph: error:")]
     return RowResult(row=row.number, source=row.source, target=row.target, output=row.output, status=status,
                      exit_code=code, attempts=attempt, seconds=round(time.perf_counter() - started, 3), message=message,
-                     host=socket.gethostname(), job_digest=str(report.get("job_digest", "")))
+                     host=socket.gethostname(), job_digest=str(report.get("job_digest", "")), warnings=warnings,
+                     log=row_log(row, log_dir))
 
 
 def _run(argv: list[str], env: dict) -> tuple[int, str]:
@@ -135,14 +146,15 @@ def stop_children() -> None:
             proc.kill()
 
 
-def run_local(rows: list[Row], workers: int, force: bool, retries: int, threads: int, done=None) -> list[RowResult]:
+def run_local(rows: list[Row], workers: int, force: bool, retries: int, threads: int, done=None,
+              log_dir: str | None = None) -> list[RowResult]:
     """``workers`` rows at a time on this machine."""
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
     results = []
     pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="usdmorph-row")
     try:
-        futures = [pool.submit(run_row, row, force, retries, threads) for row in rows]
+        futures = [pool.submit(run_row, row, force, retries, threads, log_dir) for row in rows]
         for future in as_completed(futures):
             results.append(future.result())
             if done:
@@ -155,13 +167,14 @@ def run_local(rows: list[Row], workers: int, force: bool, retries: int, threads:
     return sorted(results, key=lambda r: r.row)
 
 
-def run_dask(rows: list[Row], client, force: bool, retries: int, threads: int, done=None) -> list[RowResult]:
+def run_dask(rows: list[Row], client, force: bool, retries: int, threads: int, done=None,
+             log_dir: str | None = None) -> list[RowResult]:
     """The rows as tasks of a Dask distributed ``client``: each a ``run_row`` call on a worker,
     which must see the same paths (shared storage) and have usdmorph installed."""
     from distributed import as_completed
 
-    futures = [client.submit(run_row, row, force, retries, threads, key=f"usdmorph-row-{row.number}-{os.getpid()}-{time.time_ns()}",
-                             pure=False) for row in rows]
+    futures = [client.submit(run_row, row, force, retries, threads, log_dir,
+                             key=f"usdmorph-row-{row.number}-{os.getpid()}-{time.time_ns()}", pure=False) for row in rows]
     results = []
     try:
         for future in as_completed(futures):
@@ -215,6 +228,8 @@ def with_progress(total: int, enabled: bool):
         level = logging.WARNING if result.status == "failed" else logging.INFO
         log.log(level, "row %d %s in %.1f s: %s%s", result.row, result.status, result.seconds, result.output,
                 f" ({result.message})" if result.message else "")
+        for line in result.warnings or []:
+            log.warning("row %d: %s", result.row, line)
         progress.advance(f"row {result.row} {result.status}")
 
     return ctx, done

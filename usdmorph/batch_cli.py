@@ -36,6 +36,7 @@ def build_batch_parser() -> argparse.ArgumentParser:
     g = p.add_argument_group("reporting")
     g.add_argument("--summary", metavar="FILE.json", help="write the summary here (default: <manifest>.summary.json beside it)")
     g.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    g.add_argument("--log-dir", metavar="DIR", help="each row's own log, at debug level, in DIR/rowNNNN.log")
     add_logging(p)
     return p
 
@@ -58,6 +59,12 @@ def run_batch_command(args: argparse.Namespace, logger: logging.Logger) -> tuple
     workers = args.workers or args.local_cluster or cores
     threads = args.threads or max(1, cores // workers)
     summary_path = args.summary or os.path.splitext(args.manifest)[0] + ".summary.json"
+    log_dir = os.path.abspath(args.log_dir) if args.log_dir else None
+    if log_dir:
+        try:
+            os.makedirs(log_dir, exist_ok=True)
+        except OSError as exc:
+            raise UsageError(f"cannot create --log-dir {args.log_dir!r}: {exc.strerror}; choose another folder.") from None
     ctx, done = batch.with_progress(len(rows), not args.no_progress)
     started = time.perf_counter()
     client = cluster = None
@@ -69,9 +76,9 @@ def run_batch_command(args: argparse.Namespace, logger: logging.Logger) -> tuple
         logger.info("batch: %d rows from %s on %s, %d threads each", len(rows), args.manifest, executor, threads)
         with ctx:
             if client is not None:
-                results = batch.run_dask(rows, client, args.force, args.retries, threads, done)
+                results = batch.run_dask(rows, client, args.force, args.retries, threads, done, log_dir)
             else:
-                results = batch.run_local(rows, workers, args.force, args.retries, threads, done)
+                results = batch.run_local(rows, workers, args.force, args.retries, threads, done, log_dir)
     finally:
         if client is not None:
             client.close()
