@@ -10,6 +10,8 @@ import shutil
 
 import pytest
 from conftest import run
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from usdmorph.errors import UsageError
 from usdmorph.manifest import read_manifest
@@ -225,3 +227,27 @@ def test_a_rows_warnings_reach_the_summary(monkeypatch, tmp_path):
     monkeypatch.setattr(batch, "_run", lambda argv, env: (65, "usdmorph: a warning\nusdmorph: error: bad input: broken\n"))
     result = batch.run_row(Row(1, "a.usda", "b.usda", str(tmp_path / "o.usdc"), ()), retries=3)
     assert result.attempts == 1 and result.message == "bad input: broken" and result.warnings == ["a warning"]
+
+_values = st.recursive(st.none() | st.booleans() | st.integers(-5, 5000) | st.floats(allow_nan=True) | st.text(max_size=12),
+                       lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=8), inner, max_size=3),
+                       max_leaves=6)
+_keys = st.sampled_from(["source", "target", "output", "frames", "texture_size", "tiled", "filter", "half", "padding",
+                         "source_prim", "udim_out", "json", "nonsense", ""])
+
+
+@settings(max_examples=150, deadline=None)
+@given(rows=st.lists(st.dictionaries(_keys, _values, max_size=6), max_size=3) | _values)
+def test_any_json_manifest_gives_rows_or_one_clear_error(tmp_path_factory, rows):
+    """Whatever the JSON holds, reading it gives checked rows or a UsdMorphError, never another
+    exception (the short version of a manifest fuzz campaign)."""
+    from usdmorph.errors import UsdMorphError
+
+    folder = tmp_path_factory.mktemp("m")
+    path = folder / "m.json"
+    path.write_text(json.dumps(rows))
+    try:
+        parsed = read_manifest(str(path))
+    except UsdMorphError as exc:
+        assert "\n" not in exc.message and str(path) in exc.message
+        return
+    assert parsed and all(r.output and r.source and r.target for r in parsed)
