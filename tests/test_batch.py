@@ -190,7 +190,10 @@ def _row_processes(marker: str) -> list[int]:
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc to find the row processes")
-def test_sigterm_stops_the_running_rows(tmp_path, samples):
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGKILL"])
+def test_a_stopped_batch_stops_its_running_rows(tmp_path, samples, how):
+    """SIGTERM: the batch stops its rows and says so. SIGKILL (the batch gets no say): each row
+    is told by Linux that its parent died and ends itself. Either way nothing is left."""
     import signal
     import subprocess
     import sys
@@ -208,10 +211,15 @@ def test_sigterm_stops_the_running_rows(tmp_path, samples):
         time.sleep(0.1)
     assert _row_processes(marker), "no row process started"
     time.sleep(0.5)
-    proc.send_signal(signal.SIGTERM)
+    proc.send_signal(getattr(signal, how))
     _out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 143 and "the running ones were stopped" in err
-    time.sleep(0.5)
+    if how == "SIGTERM":
+        assert proc.returncode == 143 and "the running ones were stopped" in err
+    else:
+        assert proc.returncode == -signal.SIGKILL
+    deadline = time.time() + 30
+    while _row_processes(marker) and time.time() < deadline:
+        time.sleep(0.2)
     assert _row_processes(marker) == []
     left = [os.path.join(d, f) for d, ds, fs in os.walk(tmp_path / "out") for f in fs + ds]
     assert left == [], left  # no output, no staging folder, no lock

@@ -22,6 +22,7 @@ import time
 from dataclasses import asdict, dataclass
 
 from . import __version__, progress
+from .cli import PARENT_ENV
 from .errors import ExitCode, UsageError
 from .manifest import Row
 
@@ -79,6 +80,7 @@ def run_row(row: Row, force: bool = False, retries: int = 0, threads: int = 0, l
     FINAL (a crash, a lock held by another run, an I/O error, memory). Runs on any worker."""
     started = time.perf_counter()
     env = dict(os.environ, PYTHONUNBUFFERED="1")
+    env[PARENT_ENV] = str(os.getpid())  # the row ends when this process dies (cli._die_with_parent)
     if threads:  # numba reads its pool size when it starts
         env["NUMBA_NUM_THREADS"] = str(threads)
     code, message, report = 0, "", {}

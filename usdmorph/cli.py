@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import signal
 import sys
 import traceback
@@ -178,6 +179,9 @@ def main(argv: list[str] | None = None) -> int:
         print(exc, file=sys.stderr)
         return int(ExitCode.USAGE)
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
+    if not _die_with_parent():
+        print(f"usdmorph: error: terminated; {_UNDONE[verb]}", file=sys.stderr)
+        return int(ExitCode.TERMINATED)
     try:
         if verb == "batch":
             from .batch_cli import run_batch_command as command
@@ -229,6 +233,27 @@ def _run_morph(args: argparse.Namespace, logger: logging.Logger) -> tuple[int, d
         logger.info("wrote %s (%s shared map: charts %d, flipped triangles %d, overlap %.4f%%)", result.output,
                     uv["method"], uv["quality"]["charts"], uv["flipped_triangles"], 100 * uv["quality"]["overlap"])
     return int(ExitCode.OK), result.report
+
+
+#: set by ``usdmorph batch`` for its rows: the pid of the process that started the row
+PARENT_ENV = "USDMORPH_BATCH_PARENT"
+
+
+def _die_with_parent() -> bool:
+    """A batch row asks Linux to send it SIGTERM when the batch that started it dies, even by
+    SIGKILL, so a killed batch leaves no row running on (the SIGTERM handler then cleans up).
+    False when that parent is already gone."""
+    parent = os.environ.get(PARENT_ENV)
+    if not parent or not sys.platform.startswith("linux"):
+        return True
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return True
+    return str(os.getppid()) == parent  # it may have died before the prctl
 
 
 def _main_thread() -> bool:
