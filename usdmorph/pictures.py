@@ -24,7 +24,7 @@ def draw_uv_layout(texture: np.ndarray, tri_st: np.ndarray, size: int = 512, tri
     float, any size), ``size`` high and ``size`` x ``aspect`` wide (UDIM tiles side by side).
     Triangles turned over inside their island (``tri_values``: the UV value of each corner, see
     ``uvmap.count_orientation``) are red."""
-    width = max(1, int(round(size * aspect)))
+    width = max(1, round(size * aspect))
     img = _resize_nearest(np.asarray(texture, dtype=np.float32)[..., :3], width, size).copy()
     flipped = flipped_mask(tri_st, tri_values)
     px = uv_to_pixel(tri_st.reshape(-1, 2), width, size).reshape(-1, 3, 2)
