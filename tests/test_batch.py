@@ -84,6 +84,8 @@ def test_local_batch_makes_skips_and_remakes(tmp_path, samples, capsys):
     assert "row  status" in err and "2 made, 0 up to date" in err
     first = _digests(tmp_path / "out")
 
+    code, out, err = run(["batch", manifest, "--dry-run", "--json"], capsys)  # what a run would do: skip both
+    assert code == 0 and [r["action"] for r in json.loads(out)["rows"]] == ["skip", "skip"]
     code, _out, err = run(["batch", manifest, "--workers", "2"], capsys)  # nothing changed: both skipped
     assert code == 0 and json.loads((tmp_path / "jobs.summary.json").read_text())["counts"]["skipped"] == 2
     assert _digests(tmp_path / "out") == first
@@ -93,6 +95,8 @@ def test_local_batch_makes_skips_and_remakes(tmp_path, samples, capsys):
     import OpenImageIO as oiio
     half = oiio.ImageBufAlgo.mul(oiio.ImageBuf(str(tex)), 0.5)
     assert half.write(str(tex))
+    code, out, err = run(["batch", manifest, "--dry-run", "--json"], capsys)
+    assert [r["action"] for r in json.loads(out)["rows"]] == ["skip", "remake"]
     code, out, err = run(["batch", manifest, "--workers", "1", "--json"], capsys)
     assert code == 0, err
     rows = {r["row"]: r for r in json.loads(out)["rows"]}
@@ -236,9 +240,12 @@ def test_a_rows_warnings_reach_the_summary(monkeypatch, tmp_path):
     result = batch.run_row(Row(1, "a.usda", "b.usda", str(tmp_path / "o.usdc"), ()), retries=3)
     assert result.attempts == 1 and result.message == "bad input: broken" and result.warnings == ["a warning"]
 
+def _nest(inner):
+    return st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=8), inner, max_size=3)
+
+
 _values = st.recursive(st.none() | st.booleans() | st.integers(-5, 5000) | st.floats(allow_nan=True) | st.text(max_size=12),
-                       lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=8), inner, max_size=3),
-                       max_leaves=6)
+                       _nest, max_leaves=6)
 _keys = st.sampled_from(["source", "target", "output", "frames", "texture_size", "tiled", "filter", "half", "padding",
                          "source_prim", "udim_out", "json", "nonsense", ""])
 

@@ -235,3 +235,23 @@ def with_progress(total: int, enabled: bool):
         progress.advance(f"row {result.row} {result.status}")
 
     return ctx, done
+
+
+def plan(rows: list[Row], force: bool) -> list[dict]:
+    """What a batch would do with each row, without running it: "make" (no output yet), "skip"
+    (up to date), "remake" (made from other inputs or options, or --force) or "refuse" (an
+    output usdmorph did not make: the row would fail with exit 73)."""
+    from . import digest
+    from .cli import build_parser, morph_kwargs
+    from .pipeline import morph_options
+
+    out = []
+    for row in rows:
+        args = build_parser().parse_args(row.argv()[1:])
+        options = morph_options(**morph_kwargs(args))
+        state = digest.status(row.output, options)
+        action = {"missing": "make", "current": "skip", "stale": "remake", "foreign": "refuse"}[state]
+        if force and state != "missing":
+            action = "remake"
+        out.append({"row": row.number, "action": action, "output": row.output})
+    return out

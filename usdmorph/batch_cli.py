@@ -31,6 +31,8 @@ def build_batch_parser() -> argparse.ArgumentParser:
                    help="threads per row (default: the core count / workers, at least 1)")
     g = p.add_argument_group("what runs")
     g.add_argument("--force", action="store_true", help="make every row again, even those whose output is up to date")
+    g.add_argument("--dry-run", action="store_true",
+                   help="say what each row would do (make, skip, remake, refuse) and run nothing")
     g.add_argument("--retries", type=int, default=0, metavar="N",
                    help="try a failed row up to N more times (not when the inputs or options are wrong: exit 64-66, 73)")
     g = p.add_argument_group("reporting")
@@ -55,6 +57,13 @@ def run_batch_command(args: argparse.Namespace, logger: logging.Logger) -> tuple
         if value is not None and value < 1:
             raise UsageError(f"--{name.replace('_', '-')} {value} must be at least 1.")
     rows = read_manifest(args.manifest)
+    if args.dry_run:
+        actions = batch.plan(rows, args.force)
+        for a in actions:
+            logger.info("row %4d  %-7s %s", a["row"], a["action"], a["output"])
+        counts = {k: sum(a["action"] == k for a in actions) for k in ("make", "skip", "remake", "refuse")}
+        logger.info("batch (dry run): %s", ", ".join(f"{v} to {k}" for k, v in counts.items()))
+        return int(ExitCode.OK), {"rows": actions, "counts": counts}
     cores = os.cpu_count() or 1
     workers = args.workers or args.local_cluster or cores
     threads = args.threads or max(1, cores // workers)
