@@ -3,6 +3,7 @@
   python tools/campaigns.py kill --runs 200         SIGKILL at random moments while writing
   python tools/campaigns.py term --runs 50          SIGTERM: cleanup and exit 143
   python tools/campaigns.py concurrent --trials 50  2, 4 and 8 writers on one output
+  python tools/campaigns.py batch-kill --runs 30    SIGKILL a batch at random moments, then run it again
 
 Each prints its figures as JSON. The outputs go to a temporary folder.
 """
@@ -15,6 +16,7 @@ import json
 import os
 import random
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -149,6 +151,70 @@ def concurrent_campaign(trials: int, writers: tuple[int, ...] = (2, 4, 8), size:
     return results
 
 
+def _row_processes(marker: str) -> int:
+    count = 0
+    for pid in os.listdir("/proc"):
+        if pid.isdigit():
+            try:
+                with open(f"/proc/{pid}/cmdline", "rb") as f:
+                    cmd = f.read().replace(b"\0", b" ").decode(errors="replace")
+            except OSError:
+                continue
+            count += " morph " in cmd and marker in cmd
+    return count
+
+
+def batch_kill_campaign(runs: int, seed: int = 0, size: str = "512") -> dict:
+    """A batch of four rows SIGKILLed at a random moment: are rows left running, is every output
+    absent or complete, and does running the batch again finish the job (skipping what was done)?"""
+    rng = random.Random(seed)
+    pairs = [SAMPLE, [os.path.join(ROOT, "sample_stages", "box_to_sphere", n) for n in ("box.usda", "sphere.usda")]]
+    with tempfile.TemporaryDirectory() as folder:
+        rows = [{"source": pairs[k % 2][0], "target": pairs[k % 2][1], "output": f"out/row{k}.usdc", "texture_size": size,
+                 "frames": f"1:{24 + k}"} for k in range(4)]
+        manifest = os.path.join(folder, "jobs.json")
+        with open(manifest, "w") as f:
+            json.dump(rows, f)
+        batch = [sys.executable, "-m", "usdmorph", "batch", manifest, "--workers", "2", "-q"]
+        t0 = time.perf_counter()
+        subprocess.run(batch, check=True)
+        duration = time.perf_counter() - t0
+        outs = [os.path.join(folder, r["output"]) for r in rows]
+        refs = [snapshot(o) for o in outs]
+        counts = {"rows_running_after_kill": 0, "outputs_complete": 0, "outputs_absent": 0, "outputs_corrupt": 0,
+                  "rerun_exit_codes": {}, "rerun_skipped_rows": 0, "rerun_made_rows": 0, "rerun_not_identical": 0,
+                  "strays_after_rerun": 0}
+        marker = os.path.join(folder, "out")
+        for _ in range(runs):
+            shutil.rmtree(marker, ignore_errors=True)
+            proc = subprocess.Popen(batch, stderr=subprocess.DEVNULL)
+            try:
+                proc.wait(timeout=rng.uniform(0.3, 1.1 * duration))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+            deadline = time.time() + 15
+            while _row_processes(marker) and time.time() < deadline:
+                time.sleep(0.1)
+            counts["rows_running_after_kill"] += _row_processes(marker)
+            for o, ref in zip(outs, refs):
+                snap = snapshot(o)
+                key = "outputs_absent" if not snap else "outputs_complete" if snap == ref else "outputs_corrupt"
+                counts[key] += 1
+            rerun = subprocess.run([*batch[:-1], "--json"], capture_output=True, text=True)
+            code = str(rerun.returncode)
+            counts["rerun_exit_codes"][code] = counts["rerun_exit_codes"].get(code, 0) + 1
+            if rerun.returncode == 0:
+                summary = json.loads(rerun.stdout)
+                counts["rerun_skipped_rows"] += summary["counts"]["skipped"]
+                counts["rerun_made_rows"] += summary["counts"]["ok"]
+            counts["rerun_not_identical"] += sum(snapshot(o) != ref for o, ref in zip(outs, refs))
+            expected = {n for o in outs for n in (os.path.basename(o), os.path.splitext(os.path.basename(o))[0] + "_textures")}
+            counts["strays_after_rerun"] += len(set(os.listdir(marker)) - expected) + sum(orphans(o) for o in outs)
+        counts.update(runs=runs, normal_duration_s=round(duration, 2))
+        return counts
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="what", required=True)
@@ -158,11 +224,15 @@ def main() -> int:
     t.add_argument("--runs", type=int, default=50)
     c = sub.add_parser("concurrent")
     c.add_argument("--trials", type=int, default=50)
+    b = sub.add_parser("batch-kill")
+    b.add_argument("--runs", type=int, default=30)
     args = ap.parse_args()
     if args.what == "kill":
         print(json.dumps(kill_campaign(args.runs), indent=2))
     elif args.what == "term":
         print(json.dumps(kill_campaign(args.runs, sig=signal.SIGTERM), indent=2))
+    elif args.what == "batch-kill":
+        print(json.dumps(batch_kill_campaign(args.runs), indent=2))
     else:
         print(json.dumps(concurrent_campaign(args.trials), indent=2))
     return 0
