@@ -98,7 +98,7 @@ def test_corner_normals_keep_creases_and_smooth_curves():
 def test_studio_lighting_shades_the_shape(tmp_path, capsys):
     out = _morph(tmp_path)
     code, _o, err = run(["preview", out, "-o", tmp_path / "s.png", "--times", "0", "--size", 96, "--samples", 8,
-                         "--lighting", "studio"], capsys)
+                         "--lighting", "studio", "--threads", 1], capsys)
     assert code == 0, err
     pic = image_io.read_texture(str(tmp_path / "s.png")).pixels
     assert pic.shape[0] == 96 + 22  # the picture over its label

@@ -121,11 +121,14 @@ def _lights(lighting: str, origin: np.ndarray, target: np.ndarray, up: np.ndarra
 
 
 def render_frames(scene: dict, size: int = 320, samples: int = 16, view: str = "three-quarter",
-                  lighting: str = "sky") -> list[np.ndarray]:
-    """Each frame of ``scene`` (``usd_scene.read_scene``) rendered: (size, size, 3) linear RGB."""
+                  lighting: str = "sky", threads: int = 0) -> list[np.ndarray]:
+    """Each frame of ``scene`` (``usd_scene.read_scene``) rendered: (size, size, 3) linear RGB;
+    ``threads`` caps the renderer's pool (0: all cores)."""
     mi = _mitsuba()
     import drjit as dr
 
+    if threads:
+        dr.set_thread_count(int(threads))
     src, grid = _texture(scene["source_images"])
     tgt, grid_t = _texture(scene["target_images"])
     if src.shape != tgt.shape or not np.array_equal(grid, grid_t):
@@ -189,7 +192,7 @@ def sheet(pictures: list[np.ndarray], labels: list[str] | None = None) -> np.nda
 
 
 def contact_sheet(stage: str, output: str, times=(0.0, 0.25, 0.5, 0.75, 1.0), size: int = 320, samples: int = 16,
-                  view: str = "three-quarter", force: bool = False, lighting: str = "sky") -> str:
+                  view: str = "three-quarter", force: bool = False, lighting: str = "sky", threads: int = 0) -> str:
     """Render ``stage`` at ``times`` (fractions of its frame range) into the PNG ``output``."""
     if not output.lower().endswith(".png"):
         raise UsageError(f"-o {output!r} must be a .png file.")
@@ -204,7 +207,7 @@ def contact_sheet(stage: str, output: str, times=(0.0, 0.25, 0.5, 0.75, 1.0), si
                          what="reading", path=stage)
     log.info("rendering %s at %d times, %dx%d, %d samples per pixel (Mitsuba 3, CPU)", scene["prim"], len(times),
              size, size, samples)
-    pictures = render_frames(scene, size, samples, view, lighting)
+    pictures = render_frames(scene, size, samples, view, lighting, threads)
     tmp = os.path.join(folder, f".{os.path.basename(output)}.{os.getpid()}.tmp.png")
     try:
         labels = [f"t {f['fraction']:g}  frame {f['time']:g}  mix {f['weight']:.3f}" if size >= 240

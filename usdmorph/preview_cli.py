@@ -28,6 +28,7 @@ def build_preview_parser() -> argparse.ArgumentParser:
     p.add_argument("--lighting", default="sky", choices=["sky", "studio"],
                    help="sky: a uniform white sky, every surface shows exactly its colour (default); "
                    "studio: a dimmer sky and a sun, which shows the shape")
+    p.add_argument("--threads", type=int, default=0, metavar="N", help="cap the renderer's threads (default: all cores)")
     p.add_argument("--force", action="store_true", help="replace an existing sheet")
     add_logging(p)
     return p
@@ -44,9 +45,11 @@ def run_preview_command(args: argparse.Namespace, logger: logging.Logger) -> tup
         raise UsageError(f"--times {args.times!r} must list fractions in [0, 1].")
     if not 16 <= args.size <= 4096:
         raise UsageError(f"--size {args.size} must lie in [16, 4096] pixels.")
+    if args.threads < 0:
+        raise UsageError(f"--threads {args.threads} must be 0 (all cores) or more.")
     if not 1 <= args.samples <= 4096:
         raise UsageError(f"--samples {args.samples} must lie in [1, 4096].")
     sheet = contact_sheet(args.stage, args.output, times=times, size=args.size, samples=args.samples, view=args.view,
-                          force=args.force, lighting=args.lighting)
+                          force=args.force, lighting=args.lighting, threads=args.threads)
     logger.info("wrote %s (%d pictures)", sheet, len(times))
     return int(ExitCode.OK), None
