@@ -3,6 +3,8 @@ surface colours the stage's textures and mix weight say, at t = 0, 0.5 and 1."""
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 from builders import grid_mesh, similarity, write_mesh_layer, write_texture
@@ -42,11 +44,13 @@ def test_rendered_pixels_are_the_surface_colours(tmp_path, capsys):
     out = _morph(tmp_path)
     size = 64
     code, _o, err = run(["preview", out, "-o", tmp_path / "sheet.png", "--times", "0,0.5,1", "--size", size,
-                         "--samples", 64, "--view", "front"], capsys)
+                         "--samples", 64, "--view", "front", "--frames-dir", tmp_path / "frames"], capsys)
     assert code == 0, err
+    assert sorted(os.listdir(tmp_path / "frames")) == ["00_frame1.png", "01_frame13.png", "02_frame25.png"]
     sheet = image_io.read_texture(str(tmp_path / "sheet.png")).pixels  # sRGB PNG back to linear
     assert sheet.shape[:2] == (size, 3 * size + 2 * 8)
     pics = [sheet[:, k * (size + 8): k * (size + 8) + size] for k in range(3)]
+    np.testing.assert_array_equal(image_io.read_texture(str(tmp_path / "frames" / "02_frame25.png")).pixels, pics[2])
     # the square fills the middle of each picture: rows 16-28 are its top half, 36-48 its bottom
     top, bottom, cols = slice(17, 28), slice(37, 48), slice(17, 47)
     want = {0: (RED, GREEN), 1: ((RED + BLUE) / 2, (GREEN + BLUE) / 2), 2: (BLUE, BLUE)}
@@ -108,7 +112,6 @@ def test_studio_lighting_shades_the_shape(tmp_path, capsys):
 @pytest.mark.assets
 def test_preview_of_a_real_model(tmp_path, capsys):
     """Spot against its rotated, tinted copy: the sheet shows the cow, tinted more as t grows."""
-    import os
     import sys
 
     from conftest import ASSETS, ROOT

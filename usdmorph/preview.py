@@ -192,8 +192,10 @@ def sheet(pictures: list[np.ndarray], labels: list[str] | None = None) -> np.nda
 
 
 def contact_sheet(stage: str, output: str, times=(0.0, 0.25, 0.5, 0.75, 1.0), size: int = 320, samples: int = 16,
-                  view: str = "three-quarter", force: bool = False, lighting: str = "sky", threads: int = 0) -> str:
-    """Render ``stage`` at ``times`` (fractions of its frame range) into the PNG ``output``."""
+                  view: str = "three-quarter", force: bool = False, lighting: str = "sky", threads: int = 0,
+                  frames_dir: str | None = None) -> str:
+    """Render ``stage`` at ``times`` (fractions of its frame range) into the PNG ``output``, and
+    with ``frames_dir`` each picture on its own there (``NN_frame<F>.png``)."""
     if not output.lower().endswith(".png"):
         raise UsageError(f"-o {output!r} must be a .png file.")
     if os.path.exists(output) and not force:
@@ -208,6 +210,13 @@ def contact_sheet(stage: str, output: str, times=(0.0, 0.25, 0.5, 0.75, 1.0), si
     log.info("rendering %s at %d times, %dx%d, %d samples per pixel (Mitsuba 3, CPU)", scene["prim"], len(times),
              size, size, samples)
     pictures = render_frames(scene, size, samples, view, lighting, threads)
+    if frames_dir:
+        try:
+            os.makedirs(frames_dir, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"cannot create {quote_path(frames_dir)}: {exc.strerror}; choose another --frames-dir.") from None
+        for k, (frame, pic) in enumerate(zip(scene["frames"], pictures)):
+            image_io.write_png(os.path.join(frames_dir, f"{k:02d}_frame{frame['time']:g}.png"), pic)
     tmp = os.path.join(folder, f".{os.path.basename(output)}.{os.getpid()}.tmp.png")
     try:
         labels = [f"t {f['fraction']:g}  frame {f['time']:g}  mix {f['weight']:.3f}" if size >= 240

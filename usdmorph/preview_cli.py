@@ -28,6 +28,7 @@ def build_preview_parser() -> argparse.ArgumentParser:
     p.add_argument("--lighting", default="sky", choices=["sky", "studio"],
                    help="sky: a uniform white sky, every surface shows exactly its colour (default); "
                    "studio: a dimmer sky and a sun, which shows the shape")
+    p.add_argument("--frames-dir", metavar="DIR", help="also write each picture on its own: DIR/NN_frame<F>.png")
     p.add_argument("--threads", type=int, default=0, metavar="N", help="cap the renderer's threads (default: all cores)")
     p.add_argument("--force", action="store_true", help="replace an existing sheet")
     add_logging(p)
@@ -50,6 +51,6 @@ def run_preview_command(args: argparse.Namespace, logger: logging.Logger) -> tup
     if not 1 <= args.samples <= 4096:
         raise UsageError(f"--samples {args.samples} must lie in [1, 4096].")
     sheet = contact_sheet(args.stage, args.output, times=times, size=args.size, samples=args.samples, view=args.view,
-                          force=args.force, lighting=args.lighting, threads=args.threads)
+                          force=args.force, lighting=args.lighting, threads=args.threads, frames_dir=args.frames_dir)
     logger.info("wrote %s (%d pictures)", sheet, len(times))
     return int(ExitCode.OK), None
