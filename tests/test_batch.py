@@ -10,6 +10,7 @@ import shutil
 
 import pytest
 from conftest import run
+from procs import row_processes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -179,20 +180,6 @@ def test_an_unreachable_scheduler_is_a_usage_error(monkeypatch):
         open_cluster("tcp://127.0.0.1:9", None)
 
 
-def _row_processes(marker: str) -> list[int]:
-    pids = []
-    for pid in os.listdir("/proc"):
-        if pid.isdigit():
-            try:
-                with open(f"/proc/{pid}/cmdline", "rb") as f:
-                    cmd = f.read().replace(b"\0", b" ").decode(errors="replace")
-            except OSError:
-                continue
-            if " morph " in cmd and marker in cmd:
-                pids.append(int(pid))
-    return pids
-
-
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc to find the row processes")
 @pytest.mark.parametrize("how", ["SIGTERM", "SIGKILL"])
 def test_a_stopped_batch_stops_its_running_rows(tmp_path, samples, how):
@@ -211,9 +198,9 @@ def test_a_stopped_batch_stops_its_running_rows(tmp_path, samples, how):
                             stderr=subprocess.PIPE, text=True)
     marker = str(tmp_path / "out")
     deadline = time.time() + 60
-    while not _row_processes(marker) and time.time() < deadline:
+    while not row_processes(marker) and time.time() < deadline:
         time.sleep(0.1)
-    assert _row_processes(marker), "no row process started"
+    assert row_processes(marker), "no row process started"
     time.sleep(0.5)
     proc.send_signal(getattr(signal, how))
     _out, err = proc.communicate(timeout=60)
@@ -222,9 +209,9 @@ def test_a_stopped_batch_stops_its_running_rows(tmp_path, samples, how):
     else:
         assert proc.returncode == -signal.SIGKILL
     deadline = time.time() + 30
-    while _row_processes(marker) and time.time() < deadline:
+    while row_processes(marker) and time.time() < deadline:
         time.sleep(0.2)
-    assert _row_processes(marker) == []
+    assert row_processes(marker) == []
     left = [os.path.join(d, f) for d, ds, fs in os.walk(tmp_path / "out") for f in fs + ds]
     assert left == [], left  # no output, no staging folder, no lock
 

@@ -24,6 +24,9 @@ import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tests"))
+from procs import row_processes  # noqa: E402  (tests/procs.py: which rows are still running)
+
 SAMPLE = [os.path.join(ROOT, "sample_stages", "blob_to_peanut", n) for n in ("blob.usda", "peanut.usda")]
 
 
@@ -151,19 +154,6 @@ def concurrent_campaign(trials: int, writers: tuple[int, ...] = (2, 4, 8), size:
     return results
 
 
-def _row_processes(marker: str) -> int:
-    count = 0
-    for pid in os.listdir("/proc"):
-        if pid.isdigit():
-            try:
-                with open(f"/proc/{pid}/cmdline", "rb") as f:
-                    cmd = f.read().replace(b"\0", b" ").decode(errors="replace")
-            except OSError:
-                continue
-            count += " morph " in cmd and marker in cmd
-    return count
-
-
 def batch_kill_campaign(runs: int, seed: int = 0, size: str = "512") -> dict:
     """A batch of four rows SIGKILLed at a random moment: are rows left running, is every output
     absent or complete, and does running the batch again finish the job (skipping what was done)?"""
@@ -194,9 +184,9 @@ def batch_kill_campaign(runs: int, seed: int = 0, size: str = "512") -> dict:
                 proc.kill()
                 proc.wait()
             deadline = time.time() + 15
-            while _row_processes(marker) and time.time() < deadline:
+            while row_processes(marker) and time.time() < deadline:
                 time.sleep(0.1)
-            counts["rows_running_after_kill"] += _row_processes(marker)
+            counts["rows_running_after_kill"] += len(row_processes(marker))
             for o, ref in zip(outs, refs):
                 snap = snapshot(o)
                 key = "outputs_absent" if not snap else "outputs_complete" if snap == ref else "outputs_corrupt"
