@@ -100,13 +100,21 @@ def test_corner_normals_keep_creases_and_smooth_curves():
 
 
 def test_studio_lighting_shades_the_shape(tmp_path, capsys):
+    """Under the sky the square shows exactly its colour; the studio's dimmer sky and sun change
+    it, and the background is the dimmer sky."""
     out = _morph(tmp_path)
-    code, _o, err = run(["preview", out, "-o", tmp_path / "s.png", "--times", "0", "--size", 96, "--samples", 8,
-                         "--lighting", "studio", "--threads", 1], capsys)
-    assert code == 0, err
-    pic = image_io.read_texture(str(tmp_path / "s.png")).pixels
-    assert pic.shape[0] == 96 + 22  # the picture over its label
-    assert not np.allclose(pic[20:28, 20:40].mean(axis=(0, 1)), RED, atol=0.05)  # lit, not the bare colour
+    pics = {}
+    for lighting in ("sky", "studio"):
+        code, _o, err = run(["preview", out, "-o", tmp_path / f"{lighting}.png", "--times", "0", "--size", 96,
+                             "--samples", 32, "--view", "front", "--lighting", lighting, "--threads", 1], capsys)
+        assert code == 0, err
+        pics[lighting] = image_io.read_texture(str(tmp_path / f"{lighting}.png")).pixels
+    assert pics["sky"].shape[0] == 96 + 22  # the picture over its label
+    top = (slice(26, 42), slice(26, 70))  # inside the square's red half, as in the test above at 64 pixels
+    sky, studio = (np.median(pics[k][top].reshape(-1, 3), axis=0) for k in ("sky", "studio"))
+    np.testing.assert_allclose(sky, RED, atol=0.03)
+    assert np.abs(studio - RED).max() > 0.05
+    np.testing.assert_allclose(pics["studio"][2, 2], 0.45, atol=0.02)
 
 
 @pytest.mark.assets
