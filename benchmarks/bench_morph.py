@@ -27,12 +27,14 @@ sys.path.insert(0, os.path.join(ROOT, "sample_stages"))
 import build as samples  # noqa: E402  (sample_stages/build.py: lat-long mesh and painter)
 
 import usdmorph  # noqa: E402
-from usdmorph import image_io  # noqa: E402
-from usdmorph.mesh import triangulate  # noqa: E402
-from usdmorph.model import UVSet  # noqa: E402
-from usdmorph.raster import uv_to_pixel  # noqa: E402
-from usdmorph.uvmap import build_shared_uv  # noqa: E402
-from usdmorph.warp import compute_coverage, warp_texture  # noqa: E402
+from usdmorph.mesh import triangulate
+from usdmorph.model import UVSet
+from usdmorph.raster import uv_to_pixel
+from usdmorph.read import image_read
+from usdmorph.uv.rotate import build_shared_uv
+from usdmorph.warp.coverage import compute_coverage
+from usdmorph.warp.resample import warp_texture
+from usdmorph.write import image_write
 
 
 def write_pair(folder: str, rings: int, segments: int, size: int):
@@ -42,7 +44,7 @@ def write_pair(folder: str, rings: int, segments: int, size: int):
     sides = {}
     for name, angle, scale, palette, shape in (("src", -15.0, 0.7, "cat", 1.0), ("tgt", 200.0, 0.66, "elephant", 1.4)):
         tex = os.path.join(folder, f"{name}_{size}.exr")
-        image_io.write_exr(tex, samples.paint(size, angle, scale, palette), half=True)
+        image_write.write_exr(tex, samples.paint(size, angle, scale, palette), half=True)
         path = os.path.join(folder, f"{name}_{size}.usdc")
         stage = Usd.Stage.CreateNew(path)
         root = UsdGeom.Xform.Define(stage, "/Root")
@@ -88,7 +90,7 @@ def bench_size(folder: str, size: int, repeat: int, rings: int, segments: int) -
     shared = build_shared_uv(s_uv, t_uv, tris)
     u_tri = shared.corners()[tris.corners]
     s_tri = s_uv.corners()[tris.corners]
-    tex = image_io.read_texture(sides["src"][1]).pixels
+    tex = image_read.read_texture(sides["src"][1]).pixels
 
     warp_alone, _ = best(lambda: warp_texture(tex, compute_coverage(u_tri, (size, size)), s_tri, wrap=("clamp", "clamp")), repeat)
     cov = compute_coverage(u_tri, (size, size))

@@ -2,7 +2,7 @@
 
 Run by hand (not in CI):  python benchmarks/bench_seams.py [--size 1024] [--filter bicubic] [--padding N]
 
-The differently-cut sphere of tests/uv_cases.py (six artist islands against an xatlas unwrap);
+The differently-cut sphere of tests/helpers/uv_cases.py (six artist islands against an xatlas unwrap);
 the source texture is painted from a smooth colour field of the 3D surface point, so both sides
 of every seam of the shared map show the same surface. At points along every seam edge (a mesh
 edge whose two triangles use different shared-map values) the warped texture's box-filtered MIP
@@ -26,14 +26,15 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "tests"))
+sys.path.insert(0, os.path.join(ROOT, "tests", "helpers"))
 
 import uv_cases  # noqa: E402
 from fidelity import bilinear, mip_box, paint, seam_points  # noqa: E402
 
-from usdmorph.seams import find_seams  # noqa: E402
-from usdmorph.shared_map import build_shared_map  # noqa: E402
-from usdmorph.warp import compute_coverage, warp_texture  # noqa: E402
+from usdmorph.uv.shared_map import build_shared_map
+from usdmorph.warp.coverage import compute_coverage
+from usdmorph.warp.resample import warp_texture
+from usdmorph.warp.seams import find_seams
 
 
 def measure(case, shared, tex, size: int, filt: str, seams: bool) -> list[dict]:

@@ -2,7 +2,7 @@
 
 Run by hand (not in CI):  python benchmarks/bench_uv.py [--cases opposite twisted ...] [--size 1024]
 
-For each case (tests/uv_cases.py) and method: flipped and degenerate triangles, boundary
+For each case (tests/helpers/uv_cases.py) and method: flipped and degenerate triangles, boundary
 crossings, overlap (share of covered texels covered twice, at --size), the worse of the two
 95th-percentile angle and area distortions against the input maps, texel density retained,
 space used, and the time to build the map (best of --repeat) and to measure it. Prints one
@@ -20,12 +20,12 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "tests"))
+sys.path.insert(0, os.path.join(ROOT, "tests", "helpers"))
 
 import uv_cases  # noqa: E402
 
-from usdmorph import shared_map  # noqa: E402
-from usdmorph.uvmap import weld  # noqa: E402
+from usdmorph.uv import shared_map
+from usdmorph.uv.rotate import weld
 
 
 def measure(case, method: str, size: int, repeat: int) -> dict:

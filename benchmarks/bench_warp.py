@@ -43,16 +43,17 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "tests"))
+sys.path.insert(0, os.path.join(ROOT, "tests", "helpers"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import peers  # noqa: E402
 import uv_cases  # noqa: E402
 from fidelity import at_texel_centres, psnr, sharp_pattern  # noqa: E402
 
-from usdmorph.mesh import triangulate  # noqa: E402
-from usdmorph.raster import texel_centres, uv_to_pixel  # noqa: E402
-from usdmorph.warp import compute_coverage, warp_texture  # noqa: E402
+from usdmorph.mesh import triangulate
+from usdmorph.raster import texel_centres, uv_to_pixel
+from usdmorph.warp.coverage import compute_coverage
+from usdmorph.warp.resample import warp_texture
 
 PAGE = os.sysconf("SC_PAGE_SIZE")
 
@@ -214,7 +215,7 @@ def interleaved(size: int, cells: int, runs: int) -> dict:
     import cv2
     import numba
 
-    from usdmorph import warp as W
+    from usdmorph.warp import resample
 
     _p, counts, _i, xy = uv_cases.grid(cells, cells)
     tris = triangulate(counts)
@@ -245,7 +246,7 @@ def interleaved(size: int, cells: int, runs: int) -> dict:
            **{f"{k}_median_s": round(float(np.median(v)), 3) for k, v in t.items()},
            "bilinear / cv2 linear (median of ratios)": round(float(np.median(t["usdmorph_bilinear"] / t["cv2_linear"])), 2),
            "bicubic / cv2 cubic (median of ratios)": round(float(np.median(t["usdmorph_bicubic"] / t["cv2_cubic"])), 2)}
-    jac, subs = W.pixel_jacobians(cov.tri_st, src, (size, size), (in_size, in_size))
+    jac, subs = resample.pixel_jacobians(cov.tri_st, src, (size, size), (in_size, in_size))
     out = np.empty((size, size, 3), np.float32)
 
     def median(fn):
@@ -256,7 +257,7 @@ def interleaved(size: int, cells: int, runs: int) -> dict:
         numba.set_num_threads(threads)
         cv2.setNumThreads(threads)
         row[f"kernel_bilinear_preallocated_{threads}t_s"] = median(
-            lambda: W._sample(cov.tri_id, cov.bary, src, jac, subs, tex, 0, 0, 1, 1, out))
+            lambda: resample._sample(cov.tri_id, cov.bary, src, jac, subs, tex, 0, 0, 1, 1, out))
         row[f"cv2_linear_preallocated_{threads}t_s"] = median(
             lambda: cv2.remap(tex, mx, my, cv2.INTER_LINEAR, dst=out, borderMode=cv2.BORDER_REFLECT))
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

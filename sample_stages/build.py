@@ -22,7 +22,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
-from usdmorph import image_io  # noqa: E402
+from usdmorph.write import image_write
 
 
 def latlong_sphere(rings: int, segments: int):
@@ -189,7 +189,7 @@ def write_side(folder, name, root, points, counts, indices, uvs, uv_idx, texture
 
 
 def write_png8(path, img):
-    image_io.write_png(path, img, linear=False)
+    image_write.write_png(path, img, linear=False)
 
 
 def build(out: str = HERE) -> None:
@@ -204,7 +204,7 @@ def build(out: str = HERE) -> None:
     write_side(folder, "box.usda", "Box", box * 0.5, counts, idx, similarity(uv, src_angle, src_scale), uv_idx, "box.png")
     write_side(folder, "sphere.usda", "Sphere", pts * 0.55, counts, idx, similarity(uv, tgt_angle, tgt_scale), uv_idx, "sphere.exr")
     write_png8(os.path.join(folder, "box.png"), paint(256, src_angle, src_scale, "cat"))
-    image_io.write_exr(os.path.join(folder, "sphere.exr"), paint(256, tgt_angle, tgt_scale, "elephant"), half=True)
+    image_write.write_exr(os.path.join(folder, "sphere.exr"), paint(256, tgt_angle, tgt_scale, "elephant"), half=True)
 
     # --- case 2: blob -> peanut, 242 vertices / 480 faces, 512² ------------------------------
     folder = os.path.join(out, "blob_to_peanut")
@@ -221,7 +221,7 @@ def build(out: str = HERE) -> None:
     write_side(folder, "peanut.usda", "Peanut", peanut_z_cm, counts, idx, similarity(uv, tgt_angle, tgt_scale), uv_idx,
                "peanut.exr", up="Z", mpu=0.01)
     write_png8(os.path.join(folder, "blob.png"), paint(512, src_angle, src_scale, "cat"))
-    image_io.write_exr(os.path.join(folder, "peanut.exr"), paint(512, tgt_angle, tgt_scale, "elephant"), half=True)
+    image_write.write_exr(os.path.join(folder, "peanut.exr"), paint(512, tgt_angle, tgt_scale, "elephant"), half=True)
 
 
 if __name__ == "__main__":

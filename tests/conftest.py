@@ -6,7 +6,8 @@ import pytest
 import usdmorph  # noqa: F401  registers the schema before any test opens a stage
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "tests"))
+sys.path.insert(0, os.path.join(ROOT, "tests", "helpers"))  # builders, fidelity, stage_checks ...
+sys.path.insert(0, os.path.join(ROOT, "tests"))  # conftest itself, for `from conftest import run`
 SAMPLES = os.path.join(ROOT, "sample_stages")
 ASSETS = os.path.abspath(os.path.join(ROOT, "..", "shared", "assets"))
 

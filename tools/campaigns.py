@@ -1,4 +1,4 @@
-"""Long robustness campaigns, run by hand; a short version of each runs in tests/test_robustness.py.
+"""Long robustness campaigns, run by hand; a short version of each runs in tests/faults/test_robustness.py.
 
   python tools/campaigns.py kill --runs 200         SIGKILL at random moments while writing
   python tools/campaigns.py term --runs 50          SIGTERM: cleanup and exit 143
@@ -24,8 +24,8 @@ import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "tests"))
-from procs import row_processes  # noqa: E402  (tests/procs.py: which rows are still running)
+sys.path.insert(0, os.path.join(ROOT, "tests", "helpers"))
+from procs import row_processes  # noqa: E402  (tests/helpers/procs.py: which rows are still running)
 
 SAMPLE = [os.path.join(ROOT, "sample_stages", "blob_to_peanut", n) for n in ("blob.usda", "peanut.usda")]
 
@@ -144,7 +144,7 @@ def concurrent_campaign(trials: int, writers: tuple[int, ...] = (2, 4, 8), size:
         # a SIGKILLed lock holder does not leave the output stuck
         out = os.path.join(folder, "stale", "m.usdc")
         holder = subprocess.Popen([sys.executable, "-c", (
-            "import sys, time; sys.path.insert(0, %r); from usdmorph.commit import OutputLock;"
+            "import sys, time; sys.path.insert(0, %r); from usdmorph.write.commit import OutputLock;"
             "import os; os.makedirs(os.path.dirname(%r), exist_ok=True); l = OutputLock(%r).acquire();"
             "print('held', flush=True); time.sleep(60)") % (ROOT, out, out)], stdout=subprocess.PIPE, text=True)
         holder.stdout.readline()

@@ -2,8 +2,8 @@
 
 Seeds: the bundled sample layers as usda and as usdc crates, EXRs with six compressions, PNG,
 TIFF and JPEG. Mutators: truncation, bit flips, interesting integers, zeroed runs, duplicated
-runs. Each mutant goes through the same reading code the product runs (usd_read.read_inputs
-for layers, image_io.read_texture for images) in a worker process; a worker that dies on a
+runs. Each mutant goes through the same reading code the product runs (usd_mesh.read_inputs
+for layers, image_read.read_texture for images) in a worker process; a worker that dies on a
 mutant is a library crash the product's child process absorbs: the mutant is saved under
 --crashes, and the worker restarted. Anything but a UsdMorphError is an unhandled exception.
 
@@ -104,10 +104,10 @@ def _worker(conn, folder: str) -> None:
 
     limit = 4096 * 1024 * 1024
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-    from usdmorph import image_io, usd_read
     from usdmorph.errors import UsdMorphError
+    from usdmorph.read import image_read, usd_mesh
 
-    image_io.configure(1)
+    image_read.configure(1)
     target = os.path.join(SAMPLES, "box_to_sphere", "sphere.usda")
     while True:
         job = conn.recv()
@@ -116,9 +116,9 @@ def _worker(conn, folder: str) -> None:
         path = job
         try:
             if path.endswith((".usda", ".usdc")):
-                usd_read.read_inputs(path, target, None, None, None, "st", None, None, None, None, folder)
+                usd_mesh.read_inputs(path, target, None, None, None, "st", None, None, None, None, folder)
             else:
-                image_io.read_texture(path)
+                image_read.read_texture(path)
             conn.send(("ok", ""))
         except UsdMorphError as exc:
             conn.send(("refused", f"{int(exc.exit_code)}"))
@@ -208,7 +208,7 @@ def main() -> int:
     ap.add_argument("--mutants", type=int, default=500, help="mutants per seed")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--timeout", type=float, default=10.0)
-    ap.add_argument("--crashes", default=os.path.join(ROOT, "tests", "fuzz_crashes"), help="where crashing mutants are saved")
+    ap.add_argument("--crashes", default=os.path.join(ROOT, "tests", "faults", "fuzz_crashes"), help="where crashing mutants are saved")
     args = ap.parse_args()
     stats = fuzz(args.mutants, args.seed, args.timeout, args.crashes)
     print(json.dumps(stats, indent=2))

@@ -34,7 +34,7 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ASSETS = os.path.abspath(os.path.join(ROOT, "..", "shared", "assets"))
 sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "tests"))
+sys.path.insert(0, os.path.join(ROOT, "tests", "helpers"))
 
 TINT = np.array([0.55, 0.8, 1.25], dtype=np.float32)  # the copy's texture = original x TINT
 
@@ -128,7 +128,7 @@ def deform(points):
 
 
 def load_asset(name, work, size):
-    from usdmorph import image_io
+    from usdmorph.write import image_write
 
     if name == "spot":
         v, f, vt, ft = read_obj(os.path.join(ASSETS, "spot", "spot_triangulated.obj"))
@@ -142,7 +142,7 @@ def load_asset(name, work, size):
     if name == "teapot":
         path = os.path.join(ASSETS, "usdwg_teapot", "UtahTeapot.usd")
         tex = os.path.join(work, "teapot_pattern.png")
-        image_io.write_png(tex, pattern_texture(size))
+        image_write.write_png(tex, pattern_texture(size))
         return path, "/UtahTeapot/Geometry", tex, read_usd_mesh(path, "/UtahTeapot/Geometry")
     raise ValueError(name)
 
@@ -152,13 +152,14 @@ def similar_copy(work, name, mesh, texture, size, angle=150.0, scale=0.8):
     by OpenImageIO (independent of usdmorph's warp), then tinted."""
     import OpenImageIO as oiio
 
-    from usdmorph import image_io
+    from usdmorph.read import image_read
+    from usdmorph.write import image_write
 
     points, counts, indices, values, uv_idx, orientation = mesh
     a = np.radians(angle)
     r = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
     new_values = (values - 0.5) @ r.T * scale + 0.5
-    img = image_io.read_texture(texture).pixels
+    img = image_read.read_texture(texture).pixels
     h, w = img.shape[:2]
     # pixel-space matrix of the same similarity (st y-up -> pixel y-down), as OIIO wants it
     flip = np.array([[w, 0, 0], [0, -h, h], [0, 0, 1]], dtype=np.float64)
@@ -169,7 +170,7 @@ def similar_copy(work, name, mesh, texture, size, angle=150.0, scale=0.8):
     buf = oiio.ImageBufAlgo.warp(oiio.ImageBuf(np.ascontiguousarray(img)), tuple(m_px.T.ravel()), filtername="lanczos3", wrap="black")
     moved = np.asarray(buf.get_pixels(oiio.FLOAT)).reshape(h, w, -1)[..., :3] * TINT
     tex = os.path.join(work, f"{name}_copy.exr")
-    image_io.write_exr(tex, moved, half=False)
+    image_write.write_exr(tex, moved, half=False)
     return write_layer(os.path.join(work, f"{name}_copy.usda"), deform(points), counts, indices, new_values, uv_idx, tex,
                        orientation=orientation), tex
 
@@ -178,9 +179,11 @@ def xatlas_copy(work, name, mesh, texture, size):
     """The copy for --mode xatlas: re-unwrapped by xatlas, the texture baked into that map."""
     import xatlas
 
-    from usdmorph import image_io
     from usdmorph.mesh import triangulate
-    from usdmorph.warp import compute_coverage, warp_texture
+    from usdmorph.read import image_read
+    from usdmorph.warp.coverage import compute_coverage
+    from usdmorph.warp.resample import warp_texture
+    from usdmorph.write import image_write
 
     points, counts, indices, values, uv_idx, orientation = mesh
     tris = triangulate(counts)
@@ -197,11 +200,11 @@ def xatlas_copy(work, name, mesh, texture, size):
         corner_uv[c[fresh]] = u[fresh]
         set_[c[fresh]] = True
     uniq, inverse = np.unique(np.round(corner_uv, 7), axis=0, return_inverse=True)
-    img = image_io.read_texture(texture).pixels
+    img = image_read.read_texture(texture).pixels
     cov = compute_coverage(corner_uv[tris.corners], (size, size))
     baked = warp_texture(img, cov, values[uv_idx][tris.corners], wrap=("clamp", "clamp")) * TINT
     tex = os.path.join(work, f"{name}_xatlas.exr")
-    image_io.write_exr(tex, baked, half=False)
+    image_write.write_exr(tex, baked, half=False)
     layer = write_layer(os.path.join(work, f"{name}_xatlas.usda"), deform(points), counts, indices, uniq, inverse.reshape(-1), tex,
                         orientation=orientation)
     return layer, tex, split
@@ -209,9 +212,9 @@ def xatlas_copy(work, name, mesh, texture, size):
 
 def run_one(name, mode, work, size, out_root, uv_method="arap"):
     from pxr import Usd
-
     from stage_checks import materialx_errors, morph_stage_errors, validation_errors
-    from usdmorph import image_io
+
+    from usdmorph.read import image_read
 
     os.makedirs(work, exist_ok=True)
     src, prim, tex, mesh = load_asset(name, work, size)
@@ -234,11 +237,11 @@ def run_one(name, mode, work, size, out_root, uv_method="arap"):
         row["error"] = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else ""
         return row
     rep = json.load(open(report))
-    a = image_io.read_texture(rep["textures"][0]).pixels
-    b = image_io.read_texture(rep["textures"][1]).pixels / TINT
+    a = image_read.read_texture(rep["textures"][0]).pixels
+    b = image_read.read_texture(rep["textures"][1]).pixels / TINT
     stage = Usd.Stage.Open(out)
     from usdmorph.mesh import triangulate
-    from usdmorph.warp import compute_coverage
+    from usdmorph.warp.coverage import compute_coverage
 
     shared = np.asarray(__import__("pxr").UsdGeom.PrimvarsAPI(next(p for p in stage.Traverse() if p.GetTypeName() == "Mesh")).GetPrimvar("st").ComputeFlattened())
     tris = triangulate(mesh[1])

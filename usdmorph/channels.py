@@ -53,25 +53,22 @@ def premultiply(colour: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate([colour * alpha, alpha], axis=2), dtype=np.float32)
 
 
-def unpremultiply(pixels: np.ndarray, layout: str) -> np.ndarray:
-    """(h, w, c) premultiplied -> straight, alpha clamped to [0, 1] (sharp filters overshoot).
-    Fully transparent texels have no colour of their own: they take the straight colour of the
-    nearest texel that has some alpha, so a renderer's own filtering at a cut-out's edge does
-    not pull in black."""
-    if not has_alpha(layout):
-        return pixels
-    from .warp import dilate_gutter
-
-    alpha = np.clip(pixels[..., -1:], 0.0, 1.0)
-    seen = alpha[..., 0] > TRANSPARENT
-    colour = np.where(seen[..., None], pixels[..., :-1] / np.maximum(alpha, TRANSPARENT), 0.0).astype(np.float32)
-    if seen.any() and not seen.all():
-        dilate_gutter(colour, seen)
-    return np.ascontiguousarray(np.concatenate([colour, alpha], axis=2), dtype=np.float32)
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """The sRGB EOTF (IEC 61966-2-1), elementwise on float32 values in [0, 1]."""
+    c = np.asarray(c, dtype=np.float32)
+    return np.where(c <= 0.04045, c / 12.92, ((np.maximum(c, 0.0) + 0.055) / 1.055) ** 2.4).astype(np.float32)
 
 
-def display_rgb(pixels: np.ndarray, layout: str, premultiplied: bool = True) -> np.ndarray:
-    """(h, w, 3) straight colour for a picture (alpha dropped, grey repeated)."""
-    if has_alpha(layout):
-        pixels = (unpremultiply(pixels, layout) if premultiplied else pixels)[..., :-1]
-    return np.repeat(pixels, 3, axis=2) if pixels.shape[2] == 1 else pixels[..., :3]
+def linear_to_srgb(c: np.ndarray) -> np.ndarray:
+    c = np.clip(np.asarray(c, dtype=np.float32), 0.0, 1.0)
+    return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1.0 / 2.4) - 0.055).astype(np.float32)
+
+
+#: working spaces the warped EXRs can be written in: name -> (OpenImageIO / OCIO name,
+#: MaterialX colorspace, USD ColorSpaceAPI name). Input textures decode to lin_rec709 first.
+WORKING_SPACES = {
+    "lin_rec709": ("lin_rec709", "lin_rec709", "lin_rec709_scene"),
+    "acescg": ("acescg", "acescg", "lin_ap1_scene"),
+    "lin_displayp3": ("lin_displayp3", "lin_displayp3", "lin_p3d65_scene"),
+}
+

@@ -1,7 +1,7 @@
 """One exception tree for every failure a user can act on.
 
 Each class carries the exit status the CLI returns for it (sysexits-style, see the README's
-exit-code table). Library code raises these; only ``cli.py`` turns them into a line on stderr.
+exit-code table). Library code raises these; only ``cli/`` turns them into a line on stderr.
 """
 
 from __future__ import annotations

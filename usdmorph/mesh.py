@@ -6,6 +6,7 @@ import numpy as np
 
 from .errors import InputError, TopologyMismatchError, quote_path
 from .model import MeshData, Triangulation
+from .tolerances import COLLAPSED_UV_AREA, MAP_EXTENT_FLOOR
 
 
 def triangulate(face_counts: np.ndarray) -> Triangulation:
@@ -96,8 +97,8 @@ def check_uv_area(mesh: MeshData, where: str) -> None:
     a = st[:, 1] - st[:, 0]
     b = st[:, 2] - st[:, 0]
     area_uv = 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
-    scale = max(float(np.abs(st).max()) if st.size else 1.0, 1e-30)
-    collapsed = area_uv <= 1e-12 * scale * scale
+    scale = max(float(np.abs(st).max()) if st.size else 1.0, MAP_EXTENT_FLOOR)
+    collapsed = area_uv <= COLLAPSED_UV_AREA * scale * scale
     total = float(area3d.sum())
     share = float(area3d[collapsed].sum()) / total if total > 0 else float(collapsed.mean() if len(collapsed) else 0)
     if share > MAX_COLLAPSED_SURFACE:

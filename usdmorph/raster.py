@@ -11,6 +11,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .tolerances import EDGE_SLACK, PIXEL_AREA, STRICTLY_INSIDE
+
 
 def uv_to_pixel(st: np.ndarray, width: int, height: int) -> np.ndarray:
     """(k, 2) st -> (k, 2) continuous pixel coords (x right, y down, texel centres on integers)."""
@@ -88,7 +90,7 @@ def _triangle_in_band(tri_px, k, row0, row1, width, pad):
     xmin = max(int(np.ceil(min(x0, x1, x2) - pad)), 0)
     xmax = min(int(np.floor(max(x0, x1, x2) + pad)), width - 1)
     area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-    ok = ymin <= ymax and xmin <= xmax and abs(area) >= 1e-12
+    ok = ymin <= ymax and xmin <= xmax and abs(area) >= PIXEL_AREA
     return ok, x0, y0, x1, y1, x2, y2, area, xmin, xmax, ymin, ymax
 
 
@@ -109,14 +111,14 @@ def _cover(tri_px, height, width, tri_id, bary):
     are split into bands run in parallel; each band visits the triangles in index order, so
     the result is the same as one sequential pass, whatever the thread count.
     """
-    start, order = _bin_bands(tri_px, height, 1e-9)
+    start, order = _bin_bands(tri_px, height, EDGE_SLACK)
     bands = (height + BAND - 1) // BAND
     for band in numba.prange(bands):
         row0 = band * BAND
         row1 = min(row0 + BAND, height) - 1
         for j in range(start[band], start[band + 1]):
             k = order[j]
-            ok, x0, y0, x1, y1, x2, y2, area, xmin, xmax, ymin, ymax = _triangle_in_band(tri_px, k, row0, row1, width, 1e-9)
+            ok, x0, y0, x1, y1, x2, y2, area, xmin, xmax, ymin, ymax = _triangle_in_band(tri_px, k, row0, row1, width, EDGE_SLACK)
             if not ok:
                 continue
             inv = 1.0 / area
@@ -125,7 +127,7 @@ def _cover(tri_px, height, width, tri_id, bary):
                     if tri_id[y, x] >= 0:
                         continue
                     l0, l1, l2 = _barycentric(x, y, x0, y0, x1, y1, x2, y2, inv)
-                    if l0 >= -1e-9 and l1 >= -1e-9 and l2 >= -1e-9:
+                    if l0 >= -EDGE_SLACK and l1 >= -EDGE_SLACK and l2 >= -EDGE_SLACK:
                         tri_id[y, x] = k
                         bary[y, x, 0] = l0
                         bary[y, x, 1] = l1
@@ -230,7 +232,7 @@ def _count(tri_px, height, width, count):
             for y in range(ymin, ymax + 1):
                 for x in range(xmin, xmax + 1):
                     l0, l1, l2 = _barycentric(x, y, x0, y0, x1, y1, x2, y2, inv)
-                    if l0 > 1e-7 and l1 > 1e-7 and l2 > 1e-7:
+                    if l0 > STRICTLY_INSIDE and l1 > STRICTLY_INSIDE and l2 > STRICTLY_INSIDE:
                         count[y, x] += 1
 
 

@@ -1,35 +1,16 @@
-"""UDIM textures: tiles 1001-1100 read into one mosaic image, missing tiles as the fallback.
+"""UDIM tile arithmetic: which tile a UV lies in, the files of a ``<UDIM>`` name, and where
+a tile sits in a mosaic image. Pure numpy: the shared-UV code uses it without loading any
+image library (decoding tiles is ``read/textures.py``).
 
-Tile 1001 + u + 10 v covers st in [u, u + 1] x [v, v + 1]. The mosaic puts the tiles side by
+Tile 1001 + u + 10 v covers st in [u, u + 1] x [v, v + 1]. A mosaic puts the tiles side by
 side, ``columns`` wide and ``rows`` high (as many as the highest tile needs), so a lookup at st
-in UDIM space is a lookup at (s / columns, t / rows) in the mosaic. Every tile must have one
-size. A tile that does not exist is filled with the UsdUVTexture's ``fallback``, used as
-authored (no colour decoding), as the spec says for textures that cannot be read.
+in UDIM space is a lookup at (s / columns, t / rows) in the mosaic, and tile row v counts up
+from the bottom of the mosaic (image rows start at the top).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-
 import numpy as np
-
-from . import image_io
-from .errors import InputError, quote_path
-from .model import Image, TextureRef
-
-
-@dataclass(frozen=True)
-class Mosaic:
-    image: Image  # all tiles, rows from the top like every image
-    columns: int
-    rows: int
-    tile_size: tuple[int, int]  # (w, h) of one tile
-    missing: tuple[int, ...]  # tiles the UVs use that do not exist
-
-    def to_mosaic(self, st: np.ndarray) -> np.ndarray:
-        """st in UDIM space (..., 2) -> st in the mosaic."""
-        return np.asarray(st, dtype=np.float64) / np.array([self.columns, self.rows], dtype=np.float64)
-
 
 TILE_TOKEN = "<UDIM>"
 
@@ -56,28 +37,12 @@ def tiles_used(tri_st: np.ndarray) -> tuple[int, ...]:
     return tuple(sorted(set((1001 + u + 10 * v).tolist())))
 
 
-def read_mosaic(ref: TextureRef, color_space: str = "auto", data: bool = False, used: tuple[int, ...] = ()) -> Mosaic:
-    """Every tile of ``ref.udim_tiles`` decoded (``image_io.read_texture``) into one mosaic
-    wide and high enough for the tiles that exist and the tiles the UVs use (``used``)."""
-    tiles = [(t, image_io.read_texture(path, ref.origin, color_space, data=data)) for t, path in ref.udim_tiles]
-    first = tiles[0][1]
-    for t, img in tiles[1:]:
-        if (img.width, img.height) != (first.width, first.height) or img.channels != first.channels:
-            raise InputError(f"UDIM tile {t} {quote_path(img.path)} of {ref.origin} is {img.width}x{img.height} "
-                             f"{img.channels}, tile {tiles[0][0]} is {first.width}x{first.height} {first.channels}; "
-                             "give every tile one size and channel layout.")
-    columns, rows = udim_layout([t for t, _ in tiles] + list(used))
-    w, h, layout = first.width, first.height, first.channels
-    pixels = np.empty((rows * h, columns * w, first.pixels.shape[2]), np.float32)
-    fb = np.asarray(ref.fallback, dtype=np.float32)
-    colour = fb[:1] if layout.startswith("Y") else fb[:3]
-    filler = np.concatenate([colour * (1.0 if data else fb[3]), fb[3:]]) if layout.endswith("A") else colour
-    pixels[...] = filler  # the fallback, premultiplied like the tiles where there is alpha
-    have = {t for t, _ in tiles}
-    for t, img in tiles:
-        u, v = (t - 1001) % 10, (t - 1001) // 10
-        top = (rows - 1 - v) * h  # tile row v counts up from the bottom of the mosaic
-        pixels[top : top + h, u * w : (u + 1) * w] = img.pixels
-    missing = tuple(t for t in sorted(set(used)) if t not in have)  # tiles the UVs use that do not exist
-    image = replace(first, path=ref.resolved, pixels=pixels, metadata={**first.metadata, "udim_tiles": len(tiles)})
-    return Mosaic(image=image, columns=columns, rows=rows, tile_size=(w, h), missing=missing)
+def tile_uv(tile: int) -> tuple[int, int]:
+    """(u, v): the tile's column and row in UDIM space (1001 is (0, 0), 1012 is (1, 1))."""
+    return (tile - 1001) % 10, (tile - 1001) // 10
+
+
+def tile_box(tile: int, rows: int, size: tuple[int, int]) -> tuple[int, int]:
+    """(top, left) pixel of ``tile`` in a mosaic of ``rows`` tile rows of ``size`` = (w, h)."""
+    u, v = tile_uv(tile)
+    return (rows - 1 - v) * size[1], u * size[0]

@@ -1,0 +1,274 @@
+"""Every point of the output stage (issue 2, section 6), on the bundled sample stages."""
+
+import os
+
+import numpy as np
+import pytest
+from pxr import Sdf, Usd, UsdGeom, UsdShade
+from stage_checks import materialx_errors, morph_stage_errors, validation_errors
+
+import usdmorph
+from usdmorph.read import image_read
+
+CASES = {
+    "box_to_sphere": ("box_to_sphere/box.usda", "box_to_sphere/sphere.usda"),
+    "blob_to_peanut": ("blob_to_peanut/blob.usda", "blob_to_peanut/peanut.usda"),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def morphed(request, tmp_path_factory):
+    src, tgt = (os.path.join(os.path.dirname(__file__), "..", "..", "sample_stages", p) for p in CASES[request.param])
+    out = tmp_path_factory.mktemp(request.param) / f"{request.param}.usdc"
+    result = usdmorph.morph(src, tgt, str(out), frames=(1, 48), fps=24)
+    stage = Usd.Stage.Open(str(out))
+    return request.param, src, tgt, result, stage
+
+
+def _read(path):
+    stage = Usd.Stage.Open(path)
+    mesh = next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))
+    return stage, UsdGeom.Mesh(mesh)
+
+
+def _mesh(stage):
+    meshes = [p for p in Usd.PrimRange(stage.GetDefaultPrim()) if p.IsA(UsdGeom.Mesh)]
+    assert len(meshes) == 1
+    return UsdGeom.Mesh(meshes[0])
+
+
+def test_stage_metadata(morphed):
+    _name, src, _tgt, _r, stage = morphed
+    src_stage, _ = _read(src)
+    assert stage.GetDefaultPrim()
+    assert (stage.GetStartTimeCode(), stage.GetEndTimeCode()) == (1, 48)
+    assert stage.GetTimeCodesPerSecond() == 24 and stage.GetFramesPerSecond() == 24
+    assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.GetStageUpAxis(src_stage)
+    assert UsdGeom.GetStageMetersPerUnit(stage) == UsdGeom.GetStageMetersPerUnit(src_stage)
+
+
+def test_points_morph_linearly_from_source_to_target(morphed):
+    name, src, tgt, _r, stage = morphed
+    mesh = _mesh(stage)
+    _, smesh = _read(src)
+    tstage, tmesh = _read(tgt)
+    s = np.asarray(smesh.GetPointsAttr().Get(), float)
+    t = np.asarray(tmesh.GetPointsAttr().Get(), float)
+    if name == "blob_to_peanut":  # target is Z-up centimetres: into the source's Y-up metres
+        assert UsdGeom.GetStageUpAxis(tstage) == "Z"
+        t = np.stack([t[:, 0], t[:, 2], -t[:, 1]], axis=1) * 0.01
+    pts = mesh.GetPointsAttr()
+    assert pts.GetNumTimeSamples() == 2
+    assert np.allclose(pts.Get(1), s, atol=1e-6)
+    assert np.allclose(pts.Get(48), t, atol=1e-5)
+    for frame in (10, 24.5, 40):
+        w = (frame - 1) / 47
+        assert np.allclose(pts.Get(frame), (1 - w) * s + w * t, atol=1e-5)
+    extent = mesh.GetExtentAttr()
+    assert extent.GetTimeSamples() == pts.GetTimeSamples()
+    for time in pts.GetTimeSamples():
+        lo, hi = np.asarray(extent.Get(time))
+        p = np.asarray(pts.Get(time))
+        assert np.allclose(lo, p.min(0)) and np.allclose(hi, p.max(0))
+
+
+def test_topology_and_scheme_are_the_sources(morphed):
+    _n, src, _t, _r, stage = morphed
+    mesh = _mesh(stage)
+    _, smesh = _read(src)
+    assert list(mesh.GetFaceVertexCountsAttr().Get()) == list(smesh.GetFaceVertexCountsAttr().Get())
+    assert list(mesh.GetFaceVertexIndicesAttr().Get()) == list(smesh.GetFaceVertexIndicesAttr().Get())
+    assert mesh.GetSubdivisionSchemeAttr().Get() == smesh.GetSubdivisionSchemeAttr().Get()
+    assert mesh.GetOrientationAttr().Get() == smesh.GetOrientationAttr().Get()
+
+
+def test_one_shared_st_not_time_sampled(morphed):
+    _n, _s, _t, result, stage = morphed
+    pv = UsdGeom.PrimvarsAPI(_mesh(stage)).GetPrimvar("st")
+    assert pv.GetTypeName() == Sdf.ValueTypeNames.TexCoord2fArray
+    assert pv.GetInterpolation() in ("faceVarying", "vertex")
+    assert pv.GetAttr().GetNumTimeSamples() == 0 and pv.GetIndicesAttr().GetNumTimeSamples() == 0
+    flat = np.asarray(pv.ComputeFlattened(), float)
+    assert np.allclose(flat, result.shared_uv.corners(), atol=1e-6)
+    assert flat.min() >= 0 and flat.max() <= 1
+
+
+def _connected(inp):
+    src = inp.GetConnectedSources()[0]
+    assert src, f"{inp.GetAttr().GetPath()} is not connected"
+    return UsdShade.Shader(src[0].source.GetPrim()), src[0].sourceName
+
+
+def test_materialx_network(morphed):
+    _n, _s, _t, result, stage = morphed
+    mesh = _mesh(stage)
+    assert mesh.GetPrim().HasAPI(UsdShade.MaterialBindingAPI)
+    material = UsdShade.MaterialBindingAPI(mesh).GetDirectBinding().GetMaterial()
+    assert material
+    surface, _ = _connected(material.GetSurfaceOutput("mtlx"))
+    assert surface.GetIdAttr().Get() == "ND_UsdPreviewSurface_surfaceshader"
+    mix, _ = _connected(surface.GetInput("diffuseColor"))
+    assert mix.GetIdAttr().Get() == "ND_mix_color3"
+    bg, _ = _connected(mix.GetInput("bg"))
+    fg, _ = _connected(mix.GetInput("fg"))
+    for image, name in ((bg, "source_warped.exr"), (fg, "target_warped.exr")):
+        assert image.GetIdAttr().Get() == "ND_image_color3"
+        file_attr = image.GetInput("file").GetAttr()
+        assert file_attr.Get().path.endswith("/" + name)
+        assert os.path.isfile(file_attr.Get().resolvedPath)
+        assert file_attr.GetColorSpace() == "lin_rec709"
+        reader, _ = _connected(image.GetInput("texcoord"))
+        assert reader.GetIdAttr().Get() == "ND_geompropvalue_vector2"
+        assert reader.GetInput("geomprop").Get() == "st"
+    weight = mix.GetInput("mix").GetAttr()
+    assert weight.Get(1) == 0.0 and weight.Get(48) == 1.0
+    values = [weight.Get(f) for f in np.linspace(0, 50, 101)]
+    assert all(b >= a for a, b in zip(values, values[1:]))
+
+
+def test_universal_preview_surface_fallback(morphed):
+    _n, _s, _t, result, stage = morphed
+    material = UsdShade.MaterialBindingAPI(_mesh(stage)).GetDirectBinding().GetMaterial()
+    preview, _ = _connected(material.GetSurfaceOutput())
+    assert preview.GetIdAttr().Get() == "UsdPreviewSurface"
+    tex, out = _connected(preview.GetInput("diffuseColor"))
+    assert tex.GetIdAttr().Get() == "UsdUVTexture" and out == "rgb"
+    assert tex.GetInput("sourceColorSpace").Get() == "raw"
+    reader, _ = _connected(tex.GetInput("st"))
+    assert reader.GetIdAttr().Get() == "UsdPrimvarReader_float2" and reader.GetInput("varname").Get() == "st"
+    file_attr = tex.GetInput("file").GetAttr()
+    times = file_attr.GetTimeSamples()
+    assert len(times) == 5 and times[0] == 1
+    for t in times:
+        assert os.path.isfile(file_attr.Get(t).resolvedPath)
+    # the key shown at START is the warped source, the one at END the warped target
+    first = image_read.read_texture(file_attr.Get(1).resolvedPath).pixels
+    last = image_read.read_texture(file_attr.Get(48).resolvedPath).pixels
+    src = image_read.read_texture(result.textures[0]).pixels
+    tgt = image_read.read_texture(result.textures[1]).pixels
+    assert np.array_equal(first, src) and np.array_equal(last, tgt)
+
+
+def test_texture_morph_api_records_provenance(morphed):
+    _n, src, tgt, result, stage = morphed
+    prim = _mesh(stage).GetPrim()
+    assert prim.HasAPI("TextureMorphAPI")
+    assert prim.GetAttribute("usdmorph:uv:method").Get() == "arap"
+    q = result.report["shared_uv"]["quality"]
+    assert prim.GetAttribute("usdmorph:uv:charts").Get() == q["charts"] >= 1
+    assert prim.GetAttribute("usdmorph:uv:flippedTriangles").Get() == q["flipped_triangles"] == 0
+    assert prim.GetAttribute("usdmorph:uv:overlap").Get() == pytest.approx(q["overlap"]) and q["overlap"] == 0
+    assert prim.GetAttribute("usdmorph:uv:source:angleDistortionP95").Get() == pytest.approx(
+        q["inputs"]["source"]["distortion"]["angle"]["p95"], rel=1e-6)
+    assert prim.GetAttribute("usdmorph:uv:blend").Get() == pytest.approx(0.5)
+    assert prim.GetAttribute("usdmorph:uv:rotationDegrees").Get() == pytest.approx(result.shared_uv.rotation_degrees, abs=1e-3)
+    assert prim.GetAttribute("usdmorph:version").Get() == usdmorph.__version__
+    assert prim.GetAttribute("usdmorph:source:primPath").Get().endswith("/Mesh")
+    layer_dir = os.path.dirname(stage.GetRootLayer().realPath)
+    assert os.path.samefile(os.path.join(layer_dir, prim.GetAttribute("usdmorph:source:layer").Get()), src)
+    assert os.path.samefile(os.path.join(layer_dir, prim.GetAttribute("usdmorph:target:layer").Get()), tgt)
+    assert os.path.isfile(prim.GetAttribute("usdmorph:warped:sourceTexture").Get().resolvedPath)
+
+
+def test_stage_passes_usd_validators_and_materialx(morphed):
+    stage = morphed[4]
+    assert validation_errors(stage) == []
+    assert materialx_errors(stage) == []
+
+
+def test_rotation_of_the_samples_is_recovered(morphed):
+    name, *_rest, result, _stage = morphed
+    assert result.shared_uv.rotation_degrees == pytest.approx({"box_to_sphere": 120.0, "blob_to_peanut": -145.0}[name], abs=1e-3)
+    assert result.shared_uv.flipped == 0
+
+
+def test_painted_features_land_on_the_same_texels_in_both_warped_textures(morphed):
+    """The eyes (white in both textures) cover the same texels of the shared map: they stay on
+    the surface instead of sliding during the cross-fade."""
+    result = morphed[3]
+    a = image_read.read_texture(result.textures[0]).pixels
+    b = image_read.read_texture(result.textures[1]).pixels
+    ea, eb = a.min(-1) > 0.9, b.min(-1) > 0.9
+    iou = (ea & eb).sum() / (ea | eb).sum()
+    assert ea.sum() > 50 and iou > 0.8, iou
+
+
+def test_file_size_does_not_grow_with_the_frame_count(tmp_path, samples):
+    src, tgt = (os.path.join(samples, p) for p in CASES["box_to_sphere"])
+    sizes = []
+    for frames in ((1, 48), (1, 48000)):
+        out = tmp_path / f"m{frames[1]}.usdc"
+        usdmorph.morph(src, tgt, str(out), frames=frames)
+        sizes.append(out.stat().st_size)
+    assert abs(sizes[0] - sizes[1]) <= 16, sizes
+
+
+def test_material_interface_puts_the_samples_on_a_material_input(tmp_path, samples):
+    src, tgt = (os.path.join(samples, p) for p in CASES["box_to_sphere"])
+    out = tmp_path / "m.usda"
+    usdmorph.morph(src, tgt, str(out), frames=(10, 20), material_interface=True, fallback_keys=3)
+    stage = Usd.Stage.Open(str(out))
+    material = UsdShade.MaterialBindingAPI(_mesh(stage)).GetDirectBinding().GetMaterial()
+    weight = material.GetInput("morph_mix")
+    assert weight.GetAttr().Get(10) == 0.0 and weight.GetAttr().Get(20) == 1.0
+    surface, _ = _connected(material.GetSurfaceOutput("mtlx"))
+    mix, _ = _connected(surface.GetInput("diffuseColor"))
+    src_of_mix = mix.GetInput("mix").GetConnectedSources()[0][0]
+    assert src_of_mix.source.GetPrim() == material.GetPrim()
+    assert mix.GetInput("mix").GetAttr().GetNumTimeSamples() == 0
+    assert validation_errors(stage) == [] and materialx_errors(stage) == []
+    preview, _ = _connected(material.GetSurfaceOutput())
+    tex, _ = _connected(preview.GetInput("diffuseColor"))
+    assert len(tex.GetInput("file").GetAttr().GetTimeSamples()) == 3
+
+
+def test_outputs_are_byte_identical_across_runs(tmp_path, samples):
+    src, tgt = (os.path.join(samples, p) for p in CASES["box_to_sphere"])
+    digests = []
+    for k in range(2):
+        out = tmp_path / f"run{k}" / "m.usdc"
+        usdmorph.morph(src, tgt, str(out))
+        files = sorted(p for p in out.parent.rglob("*") if p.is_file())
+        digests.append([(p.relative_to(out.parent).as_posix(), p.read_bytes()) for p in files])
+    assert digests[0] == digests[1]
+
+
+def test_the_whole_contract_in_one_check(morphed):
+    """stage_checks.morph_stage_errors (used on the real models too) agrees with the tests above."""
+    name, src, tgt, _r, stage = morphed
+    _, smesh = _read(src)
+    tstage, tmesh = _read(tgt)
+    s = np.asarray(smesh.GetPointsAttr().Get(), float)
+    t = np.asarray(tmesh.GetPointsAttr().Get(), float)
+    if name == "blob_to_peanut":
+        t = np.stack([t[:, 0], t[:, 2], -t[:, 1]], axis=1) * 0.01
+    assert morph_stage_errors(stage, s, t, 1, 48) == []
+    assert morph_stage_errors(stage, s, s, 1, 48) == ["points at END are not the target's", "points halfway are not the blend"]
+
+
+def test_a_working_space_converts_the_light_and_is_recorded(tmp_path):
+    """--working-space acescg: the warped EXRs hold the same light in ACEScg (the AP1 matrix of
+    the ACES specification applied to the Rec.709 result), the MaterialX file inputs say
+    acescg, and the material carries ColorSpaceAPI lin_ap1_scene."""
+    from conftest import ROOT
+
+    box = [os.path.join(ROOT, "sample_stages", "box_to_sphere", n) for n in ("box.usda", "sphere.usda")]
+    rec = usdmorph.morph(*box, str(tmp_path / "rec.usdc"), frames=(1, 10))
+    aces = usdmorph.morph(*box, str(tmp_path / "aces.usdc"), frames=(1, 10), working_space="acescg")
+    rec709_to_ap1 = np.array([[0.61309732, 0.33952285, 0.04737928],
+                              [0.07019422, 0.91635557, 0.01345259],
+                              [0.02061560, 0.10956983, 0.86981512]])  # Bradford D65 -> D60 included
+    a = image_read.read_texture(rec.textures[0]).pixels.astype(np.float64)
+    b = image_read.read_texture(aces.textures[0]).pixels.astype(np.float64)
+    # where neither result was clamped at 0 (bicubic ringing at hard edges is clamped in the
+    # space the filtering ran in, so there the two differ by design)
+    unclamped = (a.min(axis=-1) > 1e-3) & (b.min(axis=-1) > 1e-3)
+    assert unclamped.mean() > 0.9
+    assert np.abs(a @ rec709_to_ap1.T - b)[unclamped].max() < 2e-3  # half-float EXRs
+    stage = Usd.Stage.Open(aces.output)
+    material = next(p for p in stage.Traverse() if p.IsA(UsdShade.Material))
+    assert Usd.ColorSpaceAPI(material).GetColorSpaceNameAttr().Get() == "lin_ap1_scene"
+    files = [p.GetAttribute("inputs:file") for p in stage.Traverse() if p.GetAttribute("info:id").Get() == "ND_image_color3"]
+    assert files and all(f.GetColorSpace() == "acescg" for f in files)
+    assert aces.report["exr"]["color_space"] == "acescg"
+    assert validation_errors(stage) == [] and materialx_errors(stage) == []

@@ -1,0 +1,130 @@
+"""Property tests over random valid meshes and one-field invalid mutations of them
+(shared/faults.md §4.4): validation accepts every valid mesh, rejects every broken one with the
+right error, and the rotate map never folds maps that differ by a similarity."""
+
+import os
+import tempfile
+
+import numpy as np
+from builders import analytic_image, similarity, write_mesh_layer, write_texture
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from usdmorph.errors import InputError, TopologyMismatchError, UsdMorphError
+from usdmorph.mesh import triangulate
+from usdmorph.read import usd_mesh
+from usdmorph.uv.rotate import build_shared_uv
+
+SETTINGS = dict(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+TEXTURE_DIR = tempfile.mkdtemp(prefix="usdmorph-props-")
+TEXTURE = write_texture(os.path.join(TEXTURE_DIR, "t.exr"), analytic_image(16))
+
+
+@st.composite
+def meshes(draw):
+    """A grid of nx x ny cells, each a quad, two triangles or (merged with its right neighbour)
+    a hexagon; UVs vertex or faceVarying, indexed or not."""
+    nx, ny = draw(st.integers(1, 5)), draw(st.integers(1, 5))
+    xs, ys = np.meshgrid(np.linspace(0, 1, nx + 1), np.linspace(0, 1, ny + 1))
+    points = np.stack([xs.ravel(), ys.ravel(), draw(st.floats(-1, 1)) * xs.ravel() * ys.ravel()], axis=1)
+    faces = []
+    for j in range(ny):
+        i = 0
+        while i < nx:
+            a = j * (nx + 1) + i
+            b, c, d = a + 1, a + nx + 2, a + nx + 1
+            kind = draw(st.sampled_from(["quad", "tris", "hex"]))
+            if kind == "hex" and i + 1 < nx:
+                faces.append([a, b, b + 1, c + 1, c, d])
+                i += 2
+                continue
+            faces += [[a, b, c, d]] if kind != "tris" else [[a, b, c], [a, c, d]]
+            i += 1
+    counts = np.array([len(f) for f in faces])
+    indices = np.concatenate(faces)
+    interpolation = draw(st.sampled_from(["vertex", "faceVarying"]))
+    base = points[:, :2] * 0.8 + 0.1
+    if interpolation == "vertex":
+        values, idx = base, None
+        if draw(st.booleans()):
+            order = np.random.default_rng(0).permutation(len(base))
+            values, idx = base[order], np.argsort(order)
+    else:
+        values, idx = base[indices], None
+        if draw(st.booleans()):
+            values, idx = base, indices.copy()
+    return dict(points=points, counts=counts, indices=indices, uv_values=values, uv_indices=idx, interpolation=interpolation)
+
+
+def _read(fields_a, fields_b):
+    with tempfile.TemporaryDirectory() as d:
+        a = write_mesh_layer(os.path.join(d, "a.usdc"), texture=TEXTURE, **fields_a)
+        b = write_mesh_layer(os.path.join(d, "b.usdc"), texture=TEXTURE, **fields_b)
+        return usd_mesh.read_inputs(a, b, None, None, None, "st", None, None, None, None, d)
+
+
+@settings(**SETTINGS)
+@given(meshes(), st.floats(-180, 180), st.floats(0.3, 1.0))
+def test_every_valid_mesh_is_accepted_and_never_folds(fields, angle, scale):
+    other = dict(fields, uv_values=similarity(fields["uv_values"], angle, scale), points=fields["points"] * 2.0)
+    src, tgt, _notes = _read(fields, other)
+    assert np.array_equal(src.face_counts, fields["counts"])
+    tris = triangulate(src.face_counts)
+    shared = build_shared_uv(src.uv, tgt.uv, tris)
+    assert shared.flipped == 0
+    assert abs((shared.rotation_degrees - angle + 180) % 360 - 180) < 1e-3
+
+
+MUTATIONS = ["short face", "index out of range", "negative index", "nan point", "uv count", "uv index", "nan uv", "count sum", "extra point"]
+
+
+@settings(**SETTINGS)
+@given(meshes(), st.sampled_from(MUTATIONS), st.integers(0, 10_000))
+def test_every_one_field_mutation_is_rejected_with_the_right_error(fields, mutation, k):
+    bad = {key: (v.copy() if isinstance(v, np.ndarray) else v) for key, v in fields.items()}
+    n = len(bad["points"])
+    if mutation == "short face":
+        bad["counts"][k % len(bad["counts"])] = 2
+        expected = InputError
+    elif mutation == "index out of range":
+        bad["indices"][k % len(bad["indices"])] = n + k % 5
+        expected = InputError
+    elif mutation == "negative index":
+        bad["indices"][k % len(bad["indices"])] = -1 - k % 3
+        expected = InputError
+    elif mutation == "nan point":
+        bad["points"][k % n, k % 3] = np.nan
+        expected = InputError
+    elif mutation == "uv count":
+        if bad["uv_indices"] is not None:
+            bad["uv_indices"] = bad["uv_indices"][:-1]
+        else:
+            bad["uv_values"] = bad["uv_values"][:-1]
+        expected = InputError
+    elif mutation == "uv index":
+        if bad["uv_indices"] is None:
+            bad["uv_indices"] = np.arange(len(bad["uv_values"]))
+        bad["uv_indices"][k % len(bad["uv_indices"])] = len(bad["uv_values"]) + k % 7
+        expected = InputError
+    elif mutation == "nan uv":
+        bad["uv_values"][k % len(bad["uv_values"]), k % 2] = np.nan
+        expected = InputError
+    elif mutation == "count sum":
+        bad["counts"] = np.concatenate([bad["counts"], [3]])
+        expected = InputError
+    else:  # a point the target does not have: topology differs
+        bad["points"] = np.vstack([bad["points"], [[5.0, 5.0, 5.0]]])
+        if bad["interpolation"] == "vertex":
+            if bad["uv_indices"] is None:
+                bad["uv_values"] = np.vstack([bad["uv_values"], [[0.5, 0.5]]])
+            else:
+                bad["uv_indices"] = np.concatenate([bad["uv_indices"], [0]])
+        expected = TopologyMismatchError
+    try:
+        _read(bad, fields)
+    except UsdMorphError as exc:
+        assert isinstance(exc, expected), (mutation, exc)
+        assert int(exc.exit_code) == 65
+        assert "a.usdc" in exc.message or mutation == "extra point"
+        return
+    raise AssertionError(f"{mutation} was accepted")

@@ -1,0 +1,82 @@
+"""The ``usdmorph`` command: ``main(argv) -> int``, logging, exit codes. The only package that
+prints; nothing imports it.
+
+Verbs: ``usdmorph morph SOURCE TARGET -o OUT`` (also the bare ``usdmorph SOURCE TARGET -o OUT``;
+``morph.py``), ``usdmorph batch MANIFEST`` (``farm/batch.py``) and ``usdmorph preview STAGE -o
+SHEET.png`` (``preview/render.py``). Each verb module has ``parser()`` (rendered from the option table,
+``usdmorph/options.py``) and ``run(args, logger) -> (exit code, what --json prints)``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import signal
+import sys
+import traceback
+
+from ..errors import ExitCode, UsdMorphError, safe_text
+from ..runtime.lifecycle import Terminated, die_with_parent, main_thread, on_sigterm
+from . import batch, morph, preview
+from .common import setup_logging
+
+VERBS = {"morph": morph, "batch": batch, "preview": preview}
+#: what an interrupted verb leaves
+_UNDONE = {"morph": "nothing was written.", "preview": "nothing was written.",
+           "batch": "the rows that had finished are kept; the running ones were stopped and left nothing."}
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    verb = argv.pop(0) if argv and argv[0] in VERBS else "morph"
+    try:
+        args = VERBS[verb].parser().parse_args(argv)
+    except SystemExit as exc:  # argparse printed its message
+        return int(ExitCode.OK if exc.code in (0, None) else ExitCode.USAGE)
+    try:
+        logger = setup_logging(args)
+    except SystemExit as exc:
+        print(exc, file=sys.stderr)
+        return int(ExitCode.USAGE)
+    previous = signal.signal(signal.SIGTERM, on_sigterm) if main_thread() else None
+    if not die_with_parent():
+        print(f"usdmorph: error: terminated; {_UNDONE[verb]}", file=sys.stderr)
+        return int(ExitCode.TERMINATED)
+    try:
+        code, payload = VERBS[verb].run(args, logger)
+        if payload is not None and getattr(args, "json", False):
+            print(json.dumps(payload, indent=2, sort_keys=True, default=str))
+        return int(code)
+    except UsdMorphError as exc:
+        if args.traceback:
+            traceback.print_exc()
+        logger.debug("error: %s: %s", exc.category, exc.message)
+        print(f"usdmorph: error: {exc.category}: {safe_text(exc.message)}", file=sys.stderr)
+        return int(exc.exit_code)
+    except KeyboardInterrupt:
+        print(f"usdmorph: error: interrupted; {_UNDONE[verb]}", file=sys.stderr)
+        return int(ExitCode.INTERRUPTED)
+    except Terminated:
+        print(f"usdmorph: error: terminated; {_UNDONE[verb]}", file=sys.stderr)
+        return int(ExitCode.TERMINATED)
+    except Exception as exc:  # noqa: BLE001 - a bug: say so, keep the traceback optional
+        if args.traceback:
+            traceback.print_exc()
+        logger.debug("internal error", exc_info=True)
+        print(f"usdmorph: error: internal error ({type(exc).__name__}: {safe_text(exc)}); "
+              "please report it with the output of --traceback.", file=sys.stderr)
+        return int(ExitCode.SOFTWARE)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+        for h in logging.getLogger("usdmorph").handlers:
+            h.flush()
+
+
+def build_parser():
+    """The morph command's parser (kept for 0.4 scripts; ``usdmorph.options.morph_parser``)."""
+    return morph.parser()
+
+
+def entry() -> None:
+    sys.exit(main())

@@ -1,0 +1,31 @@
+"""What every verb shares on the command line: logging to stderr and to ``--log-file``."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+
+def setup_logging(args: argparse.Namespace) -> logging.Logger:
+    """stderr at the chosen level ("usdmorph: message", no colour), and ``--log-file`` with
+    times and levels at debug."""
+    name = args.log_level or ("error" if args.quiet else "debug" if args.verbose else "info")
+    level = getattr(logging, name.upper())
+    logger = logging.getLogger("usdmorph")
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("usdmorph: %(message)s"))
+    handler.setLevel(level)
+    logger.handlers[:] = [handler]
+    logger.setLevel(level)
+    if args.log_file:
+        try:
+            file_handler = logging.FileHandler(args.log_file, encoding="utf-8")
+        except OSError as exc:
+            raise SystemExit(f"usdmorph: error: usage: cannot open --log-file {args.log_file!r}: {exc.strerror}") from None
+        file_handler.setFormatter(logging.Formatter("%(asctime)s %(process)d %(levelname)s %(message)s"))
+        file_handler.setLevel(logging.DEBUG)
+        logger.addHandler(file_handler)
+        logger.setLevel(logging.DEBUG)
+    logger.propagate = False
+    return logger

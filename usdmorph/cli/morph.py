@@ -1,0 +1,30 @@
+"""``usdmorph morph SOURCE TARGET -o OUT``: one morph, its options from the table."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+
+from ..errors import ExitCode
+from ..options import MorphOptions, from_namespace, morph_parser
+
+
+def parser() -> argparse.ArgumentParser:
+    return morph_parser()
+
+
+def run(args: argparse.Namespace, logger: logging.Logger) -> tuple[int, dict]:
+    """(exit code, the report, which --json prints)."""
+    options = from_namespace(MorphOptions, args)  # checked here, before the heavy imports
+    from ..pipeline import morph
+    from ..runtime import progress
+
+    with progress.steps(enabled=not args.no_progress):
+        result = morph(args.source, args.target, args.output, options)
+    if result.report.get("skipped"):
+        logger.info("%s is up to date: nothing to do", result.output)
+    else:
+        uv = result.report["shared_uv"]
+        logger.info("wrote %s (%s shared map: charts %d, flipped triangles %d, overlap %.4f%%)", result.output,
+                    uv["method"], uv["quality"]["charts"], uv["flipped_triangles"], 100 * uv["quality"]["overlap"])
+    return int(ExitCode.OK), result.report

@@ -1,0 +1,254 @@
+"""OpenImageIO in: decode a texture whole, with explicit limits, into linear float32.
+
+Reading goes through OpenImageIO (shared/faults.md R5) with explicit limits (R6) and decodes
+the whole image before it is trusted (T6). With ``write/image_write.py`` the only modules
+that touch OpenImageIO and OpenEXR.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+
+import numpy as np
+import OpenEXR
+import OpenImageIO as oiio
+
+from .. import channels
+from ..channels import WORKING_SPACES, srgb_to_linear
+from ..errors import (
+    InputError,
+    InputNotFoundError,
+    ResourceError,
+    UsdMorphError,
+    library_text,
+    quote_path,
+    safe_text,
+)
+from ..model import Image
+from .magic import mismatch
+
+#: decoded-image budget per texture; 16k x 16k RGBA float is 4 GiB
+MAX_IMAGE_MB = 4096
+
+
+MAX_RESOLUTION = 32768
+
+
+MAX_CHANNELS = 64
+
+
+_FORMAT_BY_EXTENSION = {
+    ".exr": "openexr", ".png": "png", ".jpg": "jpeg", ".jpeg": "jpeg", ".tif": "tiff",
+    ".tiff": "tiff", ".tx": "tiff", ".tga": "targa", ".bmp": "bmp", ".hdr": "hdr",
+}
+
+
+def configure(threads: int = 0) -> None:
+    """Set OpenImageIO's global limits explicitly instead of trusting host-dependent defaults."""
+    oiio.attribute("try_all_readers", 0)
+    oiio.attribute("limits:imagesize_MB", MAX_IMAGE_MB)
+    oiio.attribute("limits:resolution", MAX_RESOLUTION)
+    oiio.attribute("limits:channels", MAX_CHANNELS)
+    n = int(threads) if threads else (os.cpu_count() or 1)
+    oiio.attribute("threads", n)
+    oiio.attribute("exr_threads", n)
+    OpenEXR.set_global_thread_count(n)  # its default is 0: compression on the calling thread
+
+
+def _oiio_error(inp=None) -> str:
+    text = ""
+    try:
+        text = inp.geterror() if inp is not None else oiio.geterror()
+    except Exception:  # noqa: BLE001 - faults.md D3: the error text itself may not decode
+        text = ""
+    return library_text(text) or "(no detail from OpenImageIO)"
+
+
+SUPPORTED = "EXR, PNG, JPEG, TIFF, TGA, BMP or HDR"
+
+
+def _sniff(path: str) -> str:
+    """' (its bytes are a PNG image)' when the content is not what the extension says."""
+    return mismatch(path, _FORMAT_BY_EXTENSION.get(os.path.splitext(path)[1].lower()))
+
+
+#: the EXR header attribute that marks usdmorph's straight (unassociated) colour
+STRAIGHT_ALPHA_KEY = "usdmorph:alpha"
+
+
+_GREY_NAMES = ("Y", "R", "L", "GRAY", "GREY", "I")
+
+
+def _select_channels(names: tuple[str, ...], where: str) -> tuple[list[int], str]:
+    """Which channels to read, by name, and the layout they make (``channels.LAYOUTS``):
+    R, G, B (+ A), or one grey channel (Y, or the only channel) (+ A)."""
+    upper = [n.upper() for n in names]
+    alpha = [upper.index("A")] if "A" in upper else []
+    if all(c in upper for c in "RGB"):
+        return [upper.index("R"), upper.index("G"), upper.index("B"), *alpha], "RGB" + ("A" if alpha else "")
+    grey = [i for i, n in enumerate(upper) if n != "A"]
+    if len(grey) == 1 and (upper[grey[0]] in _GREY_NAMES or len(names) <= 2):
+        return [grey[0], *alpha], "Y" + ("A" if alpha else "")
+    raise InputError(f"texture {where} has channels {', '.join(names)} and no R, G, B or Y; "
+                     "write the colour as R, G, B (e.g. oiiotool --ch).")
+
+
+@contextlib.contextmanager
+def _library_stderr():
+    """Catch what C libraries print on fd 2 while decoding (libpng writes 'libpng error: ...'
+    there itself); yields a list that receives the lines."""
+    lines: list[str] = []
+    try:
+        saved = os.dup(2)
+    except OSError:
+        yield lines
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            lines.extend(ln for ln in tmp.read(65536).decode("utf-8", "replace").splitlines() if ln.strip())
+
+
+def read_texture(path: str, origin: str = "", color_space: str = "auto", data: bool = False) -> Image:
+    """See ``_read_texture``; ``data``: values as stored (no colour decoding, alpha not
+    multiplied in), for roughness, metallic and the other data inputs."""
+    with _library_stderr() as printed:
+        try:
+            return _read_texture(path, origin, "raw" if data else color_space, data)
+        except UsdMorphError as exc:
+            if printed and "libpng" not in exc.message:
+                exc.args = (exc.message.rstrip(".") + f" ({library_text(printed[-1], 120)}).",)
+            raise
+
+
+def _read_texture(path: str, origin: str = "", color_space: str = "auto", data: bool = False) -> Image:
+    """Decode a whole texture to (h, w, 3) float32 scene-linear.
+
+    ``color_space``: "auto" (8- and 16-bit integer images are sRGB, float images linear),
+    "sRGB" or "raw"/"linear" (no conversion). ``origin`` names the USD attribute the file came
+    from, for messages.
+    """
+    where = quote_path(path) + (f" (from {origin})" if origin else "")
+    if not os.path.isfile(path):
+        raise InputNotFoundError(f"texture {where} does not exist; fix the asset path or pass --source-texture/--target-texture.")
+    if os.path.getsize(path) == 0:
+        raise InputError(f"texture {where} is empty (0 bytes); the copy is incomplete or the export failed.")
+    config = oiio.ImageSpec()
+    config.attribute("oiio:UnassociatedAlpha", 1)  # PNG/TIFF alpha as stored: colour not premultiplied
+    inp = oiio.ImageInput.open(path, config)
+    if inp is None:
+        raise InputError(f"texture {where} cannot be read{_sniff(path)}: {_oiio_error()}; convert it to one of {SUPPORTED}.")
+    try:
+        spec = inp.spec()
+        needed_mb = spec.width * spec.height * spec.nchannels * 4 / 2**20
+        if needed_mb > MAX_IMAGE_MB:
+            raise ResourceError(f"texture {where} is {spec.width}x{spec.height} with {spec.nchannels} channels, "
+                                f"{needed_mb:.0f} MiB decoded, over the {MAX_IMAGE_MB} MiB limit; downsize it first.")
+        fmt = inp.format_name()
+        expected = _FORMAT_BY_EXTENSION.get(os.path.splitext(path)[1].lower())
+        if expected and fmt != expected:
+            raise InputError(f"texture {where} is a {fmt} file but its name says {expected}; rename it or convert it.")
+        if spec.deep:
+            raise InputError(f"texture {where} is a deep image, which cannot be warped; flatten it first.")
+        pixels = inp.read_image(0, 0, 0, spec.nchannels, "float")
+        if pixels is None:
+            raise InputError(f"texture {where} is damaged: {_oiio_error(inp)}; re-export it.")
+    finally:
+        inp.close()
+    pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
+    # map st to the display window: place the data window inside it
+    if (spec.x, spec.y, spec.width, spec.height) != (spec.full_x, spec.full_y, spec.full_width, spec.full_height):
+        full = np.zeros((spec.full_height, spec.full_width, spec.nchannels), dtype=np.float32)
+        y0, x0 = spec.y - spec.full_y, spec.x - spec.full_x
+        ys, xs = slice(max(y0, 0), min(y0 + spec.height, spec.full_height)), slice(max(x0, 0), min(x0 + spec.width, spec.full_width))
+        full[ys, xs] = pixels[ys.start - y0 : ys.stop - y0, xs.start - x0 : xs.stop - x0]
+        pixels = full
+    if not np.all(np.isfinite(pixels)):
+        pixels = np.nan_to_num(pixels, nan=0.0, posinf=65504.0, neginf=-65504.0)
+    picked, layout = _select_channels(tuple(spec.channelnames), where)
+    pixels = pixels[..., picked]
+    is_integer = spec.format.basetype in (oiio.UINT8, oiio.UINT16, oiio.INT8, oiio.INT16)
+    mode = color_space.lower()
+    if mode == "auto":
+        mode = "srgb" if is_integer else "raw"
+    if mode not in ("srgb", "raw", "linear", "lin_rec709"):
+        raise InputError(f"texture {where} has colour space {color_space!r}; usdmorph reads 'auto', 'sRGB' or 'raw'.")
+    alpha = channels.has_alpha(layout)
+    # straight colour is what the sRGB curve applies to; EXRs hold premultiplied colour
+    # (usdmorph's own EXRs say they are straight, so its outputs read back as they were written)
+    premultiplied = (alpha and spec.get_int_attribute("oiio:UnassociatedAlpha", 0) == 0
+                     and not spec.get_string_attribute(STRAIGHT_ALPHA_KEY).startswith("straight"))
+    colour = pixels[..., : channels.colour_count(layout)]
+    a = pixels[..., -1:] if alpha else None
+    if premultiplied and mode == "srgb":
+        colour = np.where(a > channels.TRANSPARENT, colour / np.maximum(a, channels.TRANSPARENT), 0.0)
+        premultiplied = False
+    if mode == "srgb":
+        colour = srgb_to_linear(colour)
+    if data:  # as stored
+        values = pixels
+    elif alpha:
+        values = np.concatenate([colour, a], axis=2) if premultiplied else channels.premultiply(colour, a)
+    else:
+        values = colour
+    return Image(path=path, pixels=np.ascontiguousarray(values, dtype=np.float32), source_format=f"{fmt} {spec.format}",
+                 source_color_space="sRGB" if mode == "srgb" else "linear", channels=layout,
+                 metadata={"bits": int(spec.format.size()) * 8})
+
+
+def fits_half(image: Image) -> bool:
+    """Whether half floats keep what the file holds: 8-bit images and half EXRs do; 16-bit
+    integers and 32-bit floats carry more precision than half's 11 bits."""
+    return int(image.metadata.get("bits", 32)) <= 8 or image.source_format.endswith(" half")
+
+
+def to_working_space(pixels: np.ndarray, space: str, layout: str = "RGB") -> np.ndarray:
+    """(h, w, c) scene-linear Rec.709 -> the same light in ``space`` (OpenImageIO's built-in
+    OCIO configuration; a 3x3 matrix between linear spaces, which commutes with premultiplied
+    alpha). Grey stays grey: the white points are adapted, so neutral maps to neutral."""
+    if space == "lin_rec709" or channels.colour_count(layout) == 1:
+        return pixels
+    colour = np.ascontiguousarray(pixels[..., :3], dtype=np.float32)
+    buf = oiio.ImageBufAlgo.colorconvert(oiio.ImageBuf(colour), "lin_rec709", WORKING_SPACES[space][0])
+    if buf.has_error:
+        raise InputError(f"cannot convert the textures to {space}: {safe_text(buf.geterror())}")
+    out = np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(colour.shape)
+    if channels.has_alpha(layout):
+        out = np.concatenate([out, pixels[..., 3:4]], axis=2)
+    return np.ascontiguousarray(out)
+
+
+def read_display_rgba(path: str, color_space: str = "") -> np.ndarray:
+    """An image as stored, for pictures: (h, w, 4) float32 straight RGBA in linear Rec.709 (grey
+    repeated into RGB, A = 1 where there is none), rows from the top. ``color_space``: the
+    file's colorSpace in the stage, converted from when it is not linear Rec.709."""
+    buf = oiio.ImageBuf(path)
+    if buf.has_error:
+        raise InputError(f"cannot read {quote_path(path)}: {buf.geterror()}; the stage names a texture that is not there.")
+    if color_space and color_space not in ("lin_rec709", "lin_rec709_scene", "raw"):
+        converted = oiio.ImageBufAlgo.colorconvert(buf, color_space, "lin_rec709")
+        if not converted.has_error:
+            buf = converted
+    px = np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32)
+    n = px.shape[2]
+    rgb = np.repeat(px[..., :1], 3, axis=2) if n <= 2 else px[..., :3]
+    a = px[..., -1:] if n in (2, 4) else np.ones_like(px[..., :1])
+    return np.concatenate([rgb, a], axis=2)
+
+
+def image_size(path: str) -> tuple[int, int]:
+    """(width, height) of an image without decoding it."""
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise InputError(f"cannot read {quote_path(path)}: {_oiio_error()}")
+    spec = inp.spec()
+    inp.close()
+    return spec.full_width, spec.full_height
+

@@ -1,0 +1,221 @@
+"""pxr boundary in: both inputs read into numpy (``model.MeshData``): points at the read
+time, topology, the UV primvar, the colour texture and the material's other inputs, and the
+target put into the source's frame (upAxis, metersPerUnit).
+
+``read_inputs`` is what the reader's child process runs (``runtime/isolate.py``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import numpy as np
+from pxr import Sdf, Tf, Usd, UsdGeom
+
+from ..errors import InputError, exception_text, library_text, quote_path
+from ..mesh import check_mesh, check_same_topology
+from ..model import MeshData, TextureRef, UVSet
+from .usd_material import find_texture, read_material_inputs
+from .usd_stage import check_composition, find_mesh, open_stage
+
+
+def _time_for(attr: Usd.Attribute, time: float | None) -> tuple[Usd.TimeCode, str]:
+    if time is not None:
+        return Usd.TimeCode(time), f"{time:g}"
+    if attr.HasAuthoredValue() and attr.Get(Usd.TimeCode.Default()) is not None:
+        return Usd.TimeCode.Default(), "default"
+    samples = attr.GetTimeSamples()
+    if samples:
+        return Usd.TimeCode(samples[0]), f"{samples[0]:g} (first time sample)"
+    return Usd.TimeCode.Default(), "default"
+
+
+def _array(attr: Usd.Attribute, time: Usd.TimeCode, dtype, where: str, what: str) -> np.ndarray:
+    value = attr.Get(time)
+    if value is None:
+        raise InputError(f"mesh {where} has no {what} value at that time; author {attr.GetName()}.")
+    try:
+        return np.asarray(value, dtype=dtype)
+    except (TypeError, ValueError):
+        raise InputError(f"mesh {where} {attr.GetName()} holds {attr.GetTypeName()} values that are not numbers; "
+                         "fix the mesh's export.") from None
+
+
+def _authored_type(attr: Usd.Attribute) -> Sdf.ValueTypeName:
+    """The type the strongest opinion was written with (GetTypeName gives the schema's)."""
+    stack = attr.GetPropertyStack(Usd.TimeCode.Default())
+    if not stack:
+        return attr.GetTypeName()
+    type_name = getattr(stack[0], "typeName", None)  # a damaged layer can hold a relationship here
+    if type_name is None:
+        raise InputError(f"<{attr.GetPath()}> is authored as a relationship, not an attribute; the layer is damaged.")
+    return type_name
+
+
+def _read_uv(prim: Usd.Prim, name: str, time: Usd.TimeCode, face_indices: np.ndarray, n_points: int, where: str) -> UVSet:
+    api = UsdGeom.PrimvarsAPI(prim)
+    pv = api.GetPrimvar(name)
+    if not pv or not pv.HasValue():
+        others = [p.GetPrimvarName() for p in api.GetPrimvarsWithValues()
+                  if p.GetTypeName() in (Sdf.ValueTypeNames.TexCoord2fArray, Sdf.ValueTypeNames.Float2Array,
+                                         Sdf.ValueTypeNames.TexCoord2dArray, Sdf.ValueTypeNames.Double2Array)]
+        hint = f"its 2D primvars: {', '.join(others)}; pass one with --uv-primvar" if others else "add a texCoord2f[] primvars:st"
+        raise InputError(f"mesh {where} has no primvars:{name}; {hint}.")
+    interp = pv.GetInterpolation()
+    if interp == UsdGeom.Tokens.varying:
+        interp = UsdGeom.Tokens.vertex  # the same for polygonal meshes
+    if interp not in (UsdGeom.Tokens.vertex, UsdGeom.Tokens.faceVarying):
+        raise InputError(f"mesh {where} primvars:{name} has interpolation '{interp}'; UVs need 'vertex' or 'faceVarying'.")
+    raw = pv.Get(time)
+    if raw is None:
+        samples = pv.GetAttr().GetTimeSamples()
+        raw = pv.Get(Usd.TimeCode(samples[0])) if samples else None
+    values = np.asarray(raw, dtype=np.float64) if raw is not None else np.zeros((0, 2))
+    if values.ndim != 2 or values.shape[1] != 2:
+        raise InputError(f"mesh {where} primvars:{name} is of type {pv.GetTypeName()}; UVs need 2 components (texCoord2f[]).")
+    expected = n_points if interp == UsdGeom.Tokens.vertex else len(face_indices)
+    if pv.IsIndexed():
+        idx = np.asarray(pv.GetIndices(time), dtype=np.int64)
+        if len(idx) != expected:
+            raise InputError(f"mesh {where} primvars:{name}:indices has {len(idx)} entries, {interp} needs {expected}; fix the UVs.")
+        if len(idx) and (idx.min() < 0 or idx.max() >= len(values)):
+            k = int(np.nonzero((idx < 0) | (idx >= len(values)))[0][0])
+            raise InputError(f"mesh {where} primvars:{name}:indices[{k}] = {int(idx[k])} is outside [0, {len(values)}); fix the UVs.")
+    else:
+        if len(values) != expected:
+            raise InputError(f"mesh {where} primvars:{name} has {len(values)} values, {interp} needs {expected}; fix the UVs.")
+        idx = np.arange(expected, dtype=np.int64)
+    corner = idx[face_indices] if interp == UsdGeom.Tokens.vertex else idx
+    if interp == UsdGeom.Tokens.vertex and pv.IsIndexed():
+        # expand to one value per point so corner indices are point indices
+        values, corner = values[idx], face_indices.copy()
+    return UVSet(name=name, values=values, corner_index=corner.astype(np.int64), interpolation=str(interp))
+
+
+def read_inputs(source: str, target: str, source_prim: str | None, target_prim: str | None,
+                time: float | None, uv_primvar: str, source_texture: str | None, target_texture: str | None,
+                source_colorspace: str | None, target_colorspace: str | None,
+                scratch: str | None) -> tuple[MeshData, MeshData, list[str]]:
+    """Open both layers, pick and check both meshes, and put the target into the source's frame.
+
+    Runs in a child process (see ``runtime/isolate.py``): only numpy data and notes come back."""
+    notes: list[str] = []
+    stages: dict[str, Usd.Stage] = {}
+    meshes = []
+    for role, path, prim_path, texture, space in (("source", source, source_prim, source_texture, source_colorspace),
+                                                  ("target", target, target_prim, target_texture, target_colorspace)):
+        key = os.path.realpath(path)
+        try:
+            if key not in stages:
+                stages[key] = open_stage(path, role, notes)
+            stage = stages[key]
+            prim = find_mesh(stage, path, prim_path, role)
+            check_composition(stage, path, prim)
+            mesh = read_mesh(stage, path, prim, role, time=time, uv_primvar=uv_primvar,
+                             texture_override=texture, texture_color_space=space, scratch=scratch, notes=notes)
+        except Tf.ErrorException as exc:  # values of a crate are decoded lazily: damage shows here
+            raise InputError(f"{role} layer {quote_path(path)} is damaged: {exception_text(exc)}; re-export it.") from None
+        except UnicodeDecodeError:  # a name, token or string whose bytes are not UTF-8
+            raise InputError(f"{role} layer {quote_path(path)} is damaged: it holds text that is not UTF-8; re-export it.") from None
+        except (TypeError, ValueError, AttributeError, OverflowError) as exc:
+            # found by fuzzing: corrupt layers that open but hold values of impossible types
+            # (an unregistered value type, a relationship where an attribute belongs)
+            raise InputError(f"{role} layer {quote_path(path)} is damaged: it holds data of the wrong kind "
+                             f"({type(exc).__name__}: {library_text(exc, 120)}); re-export it.") from None
+        check_mesh(mesh)
+        meshes.append(mesh)
+    src, tgt = meshes
+    check_same_topology(src, tgt)
+    converted, note = convert_frame(tgt.points, tgt.up_axis, tgt.meters_per_unit, src.up_axis, src.meters_per_unit)
+    tgt = dataclasses.replace(tgt, points=converted, conversion=note)
+    return src, tgt, notes
+
+
+def convert_frame(points: np.ndarray, from_up: str, from_mpu: float, to_up: str, to_mpu: float) -> tuple[np.ndarray, str]:
+    """Express points authored in (from_up, from_mpu) in the frame (to_up, to_mpu)."""
+    out = np.asarray(points, dtype=np.float64)
+    notes = []
+    if from_mpu != to_mpu:
+        out = out * (from_mpu / to_mpu)
+        notes.append(f"scaled by {from_mpu / to_mpu:g} (metersPerUnit {from_mpu:g} -> {to_mpu:g})")
+    if from_up != to_up:
+        x, y, z = out[:, 0], out[:, 1], out[:, 2]
+        if from_up == "Y" and to_up == "Z":  # +90 degrees about X: +Y becomes +Z
+            out = np.stack([x, -z, y], axis=1)
+        else:  # Z-up -> Y-up: -90 degrees about X
+            out = np.stack([x, z, -y], axis=1)
+        notes.append(f"rotated {from_up}-up -> {to_up}-up about X")
+    return out, "; ".join(notes)
+
+
+def read_mesh(
+    stage: Usd.Stage,
+    path: str,
+    prim: Usd.Prim,
+    role: str,
+    time: float | None = None,
+    uv_primvar: str = "st",
+    texture_override: str | None = None,
+    texture_color_space: str | None = None,
+    scratch: str | None = None,
+    notes: list[str] | None = None,
+) -> MeshData:
+    """Read the mesh at ``prim`` (points at ``time``: default value, else first sample)."""
+    mesh = UsdGeom.Mesh(prim)
+    where = f"{quote_path(path)} <{prim.GetPath()}>"
+    points_attr = mesh.GetPointsAttr()
+    for attr, wanted in ((mesh.GetFaceVertexCountsAttr(), Sdf.ValueTypeNames.IntArray),
+                         (mesh.GetFaceVertexIndicesAttr(), Sdf.ValueTypeNames.IntArray)):
+        if attr.HasAuthoredValue() and _authored_type(attr) != wanted:
+            raise InputError(f"mesh {where} {attr.GetName()} is {_authored_type(attr)}, USD wants {wanted}; fix the mesh's export.")
+    points_type = _authored_type(points_attr)
+    if points_attr.HasAuthoredValue() and points_type not in (
+            Sdf.ValueTypeNames.Point3fArray, Sdf.ValueTypeNames.Float3Array, Sdf.ValueTypeNames.Vector3fArray):
+        if points_type not in (Sdf.ValueTypeNames.Point3dArray, Sdf.ValueTypeNames.Double3Array):
+            raise InputError(f"mesh {where} points is {points_type}, USD wants point3f[]; fix the mesh's export.")
+        if notes is not None:
+            notes.append(f"mesh {where} points is {points_type}, not point3f[]: read as doubles, written as floats")
+    tc, time_text = _time_for(points_attr, time)
+    points = _array(points_attr, tc, np.float64, where, "points").reshape(-1, 3)
+    counts = _array(mesh.GetFaceVertexCountsAttr(), tc, np.int64, where, "faceVertexCounts").reshape(-1)
+    indices = _array(mesh.GetFaceVertexIndicesAttr(), tc, np.int64, where, "faceVertexIndices").reshape(-1)
+    for attr in (mesh.GetFaceVertexCountsAttr(), mesh.GetFaceVertexIndicesAttr()):
+        if attr.GetNumTimeSamples() > 1:
+            raise InputError(f"mesh {where} has time-sampled {attr.GetName()} (changing topology); usdmorph needs fixed topology.")
+    if len(counts) and int(counts.sum()) != len(indices):
+        raise InputError(f"mesh {where} faceVertexCounts sum to {int(counts.sum())} but it has {len(indices)} faceVertexIndices; fix the mesh.")
+    if len(indices) and (indices.min() < 0 or indices.max() >= len(points)):
+        raise InputError(f"mesh {where} has faceVertexIndices outside [0, {len(points)}); fix the mesh.")
+    uv = _read_uv(prim, uv_primvar, tc, indices, len(points), where)
+    material = read_material_inputs(prim, where, role, scratch, notes)
+    if texture_override:
+        texture = TextureRef(resolved=texture_override, authored=texture_override, origin=f"--{role}-texture",
+                             color_space=texture_color_space or "auto")
+    else:
+        texture = find_texture(prim, where, role, scratch)
+        if texture_color_space:
+            texture = dataclasses.replace(texture, color_space=texture_color_space)
+    meters_per_unit = float(UsdGeom.GetStageMetersPerUnit(stage))
+    if not (np.isfinite(meters_per_unit) and meters_per_unit > 0):  # found by fuzzing: 0 divides
+        raise InputError(f"{role} layer {quote_path(path)} has metersPerUnit {meters_per_unit:g}; set a positive value "
+                         "(1 for metres, 0.01 for centimetres).")
+    up_axis = str(UsdGeom.GetStageUpAxis(stage))
+    if up_axis not in ("Y", "Z"):
+        raise InputError(f"{role} layer {quote_path(path)} has upAxis {up_axis!r}; set \"Y\" or \"Z\".")
+    return MeshData(
+        layer=path,
+        prim_path=str(prim.GetPath()),
+        points=points,
+        face_counts=counts,
+        face_indices=indices,
+        orientation=str(mesh.GetOrientationAttr().Get() or "rightHanded"),
+        subdivision_scheme=str(mesh.GetSubdivisionSchemeAttr().Get() or "catmullClark"),
+        uv=uv,
+        texture=texture,
+        up_axis=up_axis,
+        meters_per_unit=meters_per_unit,
+        time=time_text,
+        material=material,
+    )
+

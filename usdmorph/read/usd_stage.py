@@ -1,0 +1,165 @@
+"""pxr boundary in: open a layer safely, find the mesh to morph, refuse composition errors
+that touch it, and read back what a usdmorph output records of its job.
+
+Every pxr warning or invalid object becomes a ``UsdMorphError`` here; nothing past the
+``read/`` room sees a pxr type.
+"""
+
+from __future__ import annotations
+
+import os
+
+from pxr import Sdf, Tf, Usd, UsdGeom, UsdUtils
+
+from ..errors import (
+    InputError,
+    InputNotFoundError,
+    UsageError,
+    exception_text,
+    library_text,
+    quote_path,
+    safe_text,
+)
+from .magic import mismatch
+
+USD_EXTENSIONS = (".usda", ".usdc", ".usd", ".usdz")
+
+
+def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stage:
+    """Open ``path`` read-only with every layer detached from its file (faults.md R2).
+
+    USD's warnings while opening are collected into ``notes`` instead of printed (R8)."""
+    if not os.path.exists(path):
+        raise InputNotFoundError(f"{role} layer {quote_path(path)} does not exist; check the path or the mount.")
+    if not os.path.isfile(path):
+        raise InputNotFoundError(f"{role} layer {quote_path(path)} is not a file; pass a .usda, .usdc, .usd or .usdz layer.")
+    if not os.access(path, os.R_OK):
+        raise InputNotFoundError(f"{role} layer {quote_path(path)} cannot be read (permission denied); fix its permissions.")
+    if os.path.splitext(path)[1].lower() not in USD_EXTENSIONS:
+        raise InputError(f"{role} layer {quote_path(path)} is not a USD layer; pass a .usda, .usdc, .usd or .usdz file.")
+    if os.path.getsize(path) == 0:
+        raise InputError(f"{role} layer {quote_path(path)} is empty (0 bytes); the copy is incomplete or the export failed.")
+    Sdf.Layer.SetDetachedLayerRules(Sdf.Layer.DetachedLayerRules().IncludeAll())
+    delegate = UsdUtils.CoalescingDiagnosticDelegate()
+    try:
+        stage = Usd.Stage.Open(os.path.abspath(path), Usd.Stage.LoadAll)
+    except Tf.ErrorException as exc:
+        text = exception_text(exc)
+        hint = " The file looks truncated (an incomplete copy?)." if "truncated" in text else ""
+        raise InputError(f"{role} layer {quote_path(path)} cannot be opened{_sniff(path)}: {text}.{hint} Re-export it.") from None
+    finally:
+        for d in delegate.TakeUncoalescedDiagnostics():
+            try:
+                text = library_text(d.commentary)
+            except Exception:  # noqa: BLE001 - faults.md D3: the text itself may not decode
+                text = "(a warning whose text does not decode)"
+            if notes is not None:
+                notes.append(f"{role} layer {safe_text(path)}: {text}")
+    if stage is None:
+        raise InputError(f"{role} layer {quote_path(path)} cannot be opened; re-export it.")
+    return stage
+
+
+def _sniff(path: str) -> str:
+    """' (its bytes are a PNG image)' when the content does not match the extension."""
+    ext = os.path.splitext(path)[1].lower()
+    expected = {".usdc": "usdc", ".usda": "usda", ".usdz": "usdz"}.get(ext)
+    return mismatch(path, expected, " (its bytes are not USD)" if expected else "")
+
+
+def check_composition(stage: Usd.Stage, path: str, prim: Usd.Prim) -> None:
+    """Refuse composition errors (missing references, sublayers, cycles ...) that can change
+    ``prim``: errors at the prim, its ancestors (the pseudo-root for sublayers) or below it."""
+    target = prim.GetPath()
+    for error in stage.GetCompositionErrors():
+        try:
+            site = error.rootSite.path
+        except Exception:  # noqa: BLE001
+            site = Sdf.Path.absoluteRootPath
+        if target.HasPrefix(site) or site.HasPrefix(target):
+            raise InputError(
+                f"composition error in {quote_path(path)} affecting <{target}>: {library_text(error)}; "
+                "fix or remove that reference, payload or sublayer."
+            )
+
+
+def _meshes(stage: Usd.Stage, root: Usd.Prim | None = None) -> list[Usd.Prim]:
+    prims = Usd.PrimRange(root, Usd.TraverseInstanceProxies()) if root else stage.Traverse(Usd.TraverseInstanceProxies())
+    return [p for p in prims if p.IsA(UsdGeom.Mesh)]
+
+
+def _list(prims: list[Usd.Prim], limit: int = 8) -> str:
+    names = [f"<{p.GetPath()}>" for p in prims[:limit]]
+    more = f" and {len(prims) - limit} more" if len(prims) > limit else ""
+    return ", ".join(names) + more
+
+
+def find_mesh(stage: Usd.Stage, path: str, prim_path: str | None, role: str) -> Usd.Prim:
+    """The mesh to morph: ``prim_path`` if given, else the single Mesh under the defaultPrim,
+    else the single Mesh in the stage."""
+    flag = f"--{role}-prim"
+    if prim_path:
+        if not Sdf.Path.IsValidPathString(prim_path) or not Sdf.Path(prim_path).IsAbsolutePath() or not Sdf.Path(prim_path).IsPrimPath():
+            raise UsageError(f"{flag} {prim_path!r} is not an absolute prim path; write it like /World/Cat.")
+        prim = stage.GetPrimAtPath(prim_path)
+        if not prim or not prim.IsValid():
+            meshes = _meshes(stage)
+            hint = f"meshes there: {_list(meshes)}" if meshes else "it has no meshes"
+            variants = _variant_hint(stage, Sdf.Path(prim_path))
+            if variants:
+                hint += f"; it may be in an unselected variant ({variants}): select it in the layer"
+            raise InputNotFoundError(f"no prim at <{prim_path}> in {quote_path(path)}; {hint}. Pass one with {flag}.")
+        if not prim.IsA(UsdGeom.Mesh):
+            meshes = _meshes(stage, prim) or _meshes(stage)
+            raise InputError(
+                f"<{prim_path}> in {quote_path(path)} is a {prim.GetTypeName() or 'typeless prim'}, not a Mesh; "
+                f"meshes: {_list(meshes) or 'none'}. Pass one with {flag}."
+            )
+        return prim
+    default = stage.GetDefaultPrim()
+    candidates = _meshes(stage, default) if default else []
+    if len(candidates) != 1:
+        everywhere = _meshes(stage)
+        if len(everywhere) == 1:
+            return everywhere[0]
+        if not candidates:
+            candidates = everywhere
+    if len(candidates) == 1:
+        return candidates[0]
+    if not candidates:
+        raise InputError(f"{role} layer {quote_path(path)} holds no Mesh prim; pass a layer with a UsdGeom.Mesh.")
+    raise InputError(f"{role} layer {quote_path(path)} holds {len(candidates)} meshes: {_list(candidates)}; choose one with {flag}.")
+
+
+def _variant_hint(stage: Usd.Stage, path: Sdf.Path) -> str:
+    """The variant sets on the existing ancestors of ``path``, with their selections."""
+    out = []
+    for ancestor in path.GetPrefixes():
+        prim = stage.GetPrimAtPath(ancestor)
+        if not prim:
+            break
+        vsets = prim.GetVariantSets()
+        for name in vsets.GetNames():
+            vs = vsets.GetVariantSet(name)
+            out.append(f"<{ancestor}> {name} = {vs.GetVariantSelection() or '(none)'} of {', '.join(vs.GetVariantNames())}")
+    return "; ".join(out)
+
+
+def job_record(output: str, digest_attr: str, inputs_attr: str) -> tuple[str, list[str]] | None:
+    """(digest, input files as absolute paths) a usdmorph output records (``write/digest.py``), or
+    None when it records none or does not open."""
+    try:
+        layer = Sdf.Layer.OpenAsAnonymous(output)
+    except Exception:  # noqa: BLE001 - an unreadable output is simply not up to date
+        return None
+    if layer is None:
+        return None
+    stage = Usd.Stage.Open(layer)
+    base = os.path.dirname(os.path.abspath(output))
+    for prim in stage.Traverse():
+        attr = prim.GetAttribute(digest_attr)
+        if attr and attr.Get():
+            files = prim.GetAttribute(inputs_attr).Get() or []
+            return str(attr.Get()), [os.path.normpath(os.path.join(base, f)) for f in files]
+    return None
+

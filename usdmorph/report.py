@@ -1,0 +1,109 @@
+"""What a morph says about itself: the shared map's line in the log, and the report that
+``--report`` writes, ``--json`` prints and ``MorphResult.report`` holds (its keys are
+documented in the README; ``options`` lists every option of the run by group)."""
+
+from __future__ import annotations
+
+import logging
+import os
+
+from ._version import __version__
+from .model import Image, MeshData, SharedUV
+
+log = logging.getLogger("usdmorph")
+
+
+def log_shared_map(shared: SharedUV, uv_method: str) -> None:
+    """One line of the shared map's figures, and a warning when it folds more than an input."""
+    q = shared.quality
+    inputs = q["inputs"]
+    log.info("shared map: charts %d (mirrored %d, repaired %d); flipped %d, degenerate %d triangles, overlap %.4f%% "
+             "(source map: %d flipped, %d degenerate; target map: %d, %d)", q["charts"], shared.mirrored_charts,
+             shared.repaired_charts, shared.flipped, shared.degenerate, 100 * q["overlap"],
+             inputs["source"]["flipped_triangles"], inputs["source"]["degenerate_triangles"],
+             inputs["target"]["flipped_triangles"], inputs["target"]["degenerate_triangles"])
+    best = min(inputs["source"]["flipped_triangles"], inputs["target"]["flipped_triangles"])
+    if shared.flipped > best:
+        log.warning("the shared UV map has %d flipped triangles, more than the better input map (%d): the texture "
+                    "there will look smeared%s", shared.flipped, best,
+                    "; --uv-method arap removes them" if uv_method == "rotate" else "")
+
+
+def describe_input(mesh: MeshData, image: Image) -> dict:
+    """What was read of one input: its layer, prim, read time, sizes, UVs, frame and texture."""
+    return {
+        "layer": mesh.layer,
+        "prim": mesh.prim_path,
+        "time": mesh.time,
+        "points": int(len(mesh.points)),
+        "faces": int(len(mesh.face_counts)),
+        "uv_primvar": mesh.uv.name,
+        "uv_interpolation": mesh.uv.interpolation,
+        "up_axis": mesh.up_axis,
+        "meters_per_unit": mesh.meters_per_unit,
+        "frame_conversion": mesh.conversion or "none",
+        "texture": {
+            "file": mesh.texture.name if mesh.texture else image.path,
+            "found_on": mesh.texture.origin if mesh.texture else "",
+            "size": [image.width, image.height],
+            "format": image.source_format,
+            "decoded_as": image.source_color_space,
+            "wrap": list(mesh.texture.wrap) if mesh.texture else [],
+            "udim_tiles": [t for t, _ in mesh.texture.udim_tiles] if mesh.texture else [],
+        },
+    }
+
+
+def shared_map_report(shared: SharedUV, o) -> dict:
+    """The shared map's part of the report (``o``: the run's ``SharedUVOptions``)."""
+    inputs = shared.quality["inputs"]
+    return {
+        "method": o.uv_method,
+        "blend": o.uv_blend,
+        "rotation_degrees": shared.rotation_degrees,
+        "flipped_triangles": shared.flipped,
+        "degenerate_triangles": shared.degenerate,
+        "source_map_flipped_triangles": inputs["source"]["flipped_triangles"],
+        "source_map_degenerate_triangles": inputs["source"]["degenerate_triangles"],
+        "target_map_flipped_triangles": inputs["target"]["flipped_triangles"],
+        "target_map_degenerate_triangles": inputs["target"]["degenerate_triangles"],
+        "quality": shared.quality,
+        "interpolation": shared.interpolation,
+        "values": int(len(shared.values)),
+        "fit_scale": shared.fit_scale,
+        "fit_offset": list(shared.fit_offset),
+    }
+
+
+def morph_report(output: str, inputs, decoded, shared, warped, textures, o, written: list[str]) -> dict:
+    """The whole report of a finished morph (the pipeline adds ``timings_s`` and ``job_digest``)."""
+    folder = os.path.join(os.path.dirname(os.path.abspath(output)), textures.folder[2:])
+    t = o.textures
+    return {
+        "usdmorph": __version__,
+        "output": output,
+        "textures": written,
+        "source": describe_input(inputs.source, decoded.source),
+        "target": describe_input(inputs.target, decoded.target),
+        "shared_uv": shared_map_report(shared.uv, o.shared_uv),
+        "texture_size": [shared.size, shared.size],
+        "udim_tiles": list(shared.used),
+        "texel_coverage": round(shared.coverage.covered_fraction, 6),
+        "filter": t.filter,
+        "exr": {"half": decoded.half, "compression": t.compression, "tiled_mipmapped": t.tiled,
+                "color_space": t.working_space, "channels": decoded.layout, "opacity_from_alpha": decoded.opacity},
+        "material_inputs": {ch.name: {"source": ch.sources[0], "target": ch.sources[1],
+                                      "files": [os.path.join(folder, f) for n in textures.inputs.get(ch.name, ())
+                                                for f in _tile_files(n, textures.used)]}
+                            for ch in warped.extra},
+        "frames": list(o.animation.frames),
+        "fps": o.animation.fps,
+        "triangles": int(len(inputs.tris.corners)),
+        "options": o.report(),
+    }
+
+
+def _tile_files(name: str, used) -> list[str]:
+    from .udim import tile_files
+
+    return tile_files(name, used)

@@ -1,0 +1,168 @@
+"""Run a step in a child process, so that a library crash, hang or memory blow-up on a bad
+input becomes an error message instead of taking the run down (shared/faults.md R1).
+
+The child is a fresh interpreter started with ``subprocess`` (no inherited threads or locks).
+``multiprocessing`` is not used on purpose: its ``spawn`` start re-imports the caller's main
+script in the child, so a TD's script calling ``usdmorph.morph()`` at top level would run again.
+The child caps its own address space, runs one function of usdmorph, and sends back its result
+or its ``UsdMorphError``; what the libraries print goes to a log the parent reads.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import tempfile
+import traceback
+
+from ..errors import (
+    InputError,
+    ResourceError,
+    UsdMorphError,
+    library_text,
+    quote_path,
+    safe_text,
+)
+
+DEFAULT_TIMEOUT_S = 120.0
+
+
+def default_memory_mb() -> int:
+    """Half the machine's memory, between 2 GiB and 16 GiB (pxr alone maps about 1.2 GiB)."""
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // (1024 * 1024)
+    except (ValueError, OSError):
+        total = 8192
+    return int(max(2048, min(16384, total // 2)))
+
+
+def child_main() -> None:
+    """The child's side: a pickled job on stdin, a pickled answer on the original stdout."""
+    job = pickle.load(sys.stdin.buffer)
+    answer_fd = os.dup(1)
+    fd = os.open(job["stderr_path"], os.O_WRONLY | os.O_APPEND)
+    os.dup2(fd, 2)  # USD's crash reports, libpng's complaints ...
+    os.dup2(fd, 1)  # ... and anything a library prints on stdout, away from the answer
+    os.close(fd)
+    sys.path[:] = job["sys_path"]
+    try:
+        if job["memory_mb"]:
+            import resource
+
+            limit = int(job["memory_mb"]) * 1024 * 1024
+            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+        result = getattr(importlib.import_module(job["module"]), job["func"])(**job["kwargs"])
+        message = ("ok", result)
+    except UsdMorphError as exc:
+        message = ("error", exc)
+    except MemoryError:
+        message = ("memory", "")
+    except BaseException as exc:  # noqa: BLE001 - report, the parent decides
+        text = safe_text(exc)
+        if "bad_alloc" in text or "out of memory" in text.lower():
+            message = ("memory", text)
+        else:
+            message = ("bug", f"{type(exc).__name__}: {text}\n{traceback.format_exc()}")
+    try:
+        data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception as exc:  # noqa: BLE001 - e.g. an unpicklable result
+        data = pickle.dumps(("bug", f"cannot return the result: {safe_text(exc)}"))
+    with os.fdopen(answer_fd, "wb") as out:
+        out.write(data)
+
+
+def _child_failure(exc: UsdMorphError) -> UsdMorphError:
+    """Mark an error as the child's crash or timeout (not its own verdict on the input)."""
+    exc.child_failure = True
+    return exc
+
+
+def _signal_name(code: int) -> str:
+    try:
+        return signal.Signals(-code).name
+    except ValueError:
+        return f"signal {-code}"
+
+
+def run_isolated(module: str, func: str, kwargs: dict, *, what: str, path: str,
+                 timeout: float = DEFAULT_TIMEOUT_S, memory_mb: int | None = None):
+    """Call ``module.func(**kwargs)`` in a child process and return its result.
+
+    ``what`` and ``path`` name the work and the file for messages ("reading", 'cat.usdc').
+    A crash, a timeout or running out of memory in the child raises a ``UsdMorphError``
+    naming the file; the child's own ``UsdMorphError`` is raised as it is.
+    """
+    memory_mb = default_memory_mb() if memory_mb is None else memory_mb
+    err_fd, err_path = tempfile.mkstemp(prefix="usdmorph-child-", suffix=".log")
+    os.close(err_fd)
+    job = pickle.dumps({"module": module, "func": func, "kwargs": kwargs, "memory_mb": memory_mb,
+                        "stderr_path": err_path, "sys_path": [p or os.getcwd() for p in sys.path]})
+    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    code = f"import sys; sys.path.insert(0, {here!r}); from usdmorph.runtime.isolate import child_main; child_main()"
+    try:
+        proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                stderr=subprocess.DEVNULL, close_fds=True)
+        try:
+            out, _ = proc.communicate(job, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
+            raise _child_failure(InputError(
+                f"{what} {quote_path(path)} did not finish within {timeout:g} s and was stopped; the file may be "
+                "corrupt or hostile (e.g. nested without end). Re-export it, or raise --read-timeout if it is just large."
+            )) from None
+        except BaseException:  # SIGTERM, Ctrl-C: never leave the child behind
+            proc.kill()
+            proc.wait()
+            raise
+        return _answer(proc.returncode, out, what=what, path=path, memory_mb=memory_mb, err_path=err_path)
+    finally:
+        with contextlib.suppress(OSError):
+            os.remove(err_path)
+
+
+def _last_words(err_path: str) -> str:
+    try:
+        with open(err_path, "rb") as f:
+            lines = [ln for ln in f.read()[-4096:].decode("utf-8", "replace").splitlines() if ln.strip()]
+    except OSError:
+        return ""
+    return f" (its last words: {library_text(lines[-1], 160)})" if lines else ""
+
+
+def _answer(code: int, out: bytes, *, what: str, path: str, memory_mb: int, err_path: str):
+    message = None
+    if out:
+        try:
+            message = pickle.loads(out)
+        except Exception:  # noqa: BLE001 - a child killed mid-write
+            message = None
+    if message is None:
+        if code < 0 and -code == signal.SIGKILL:
+            raise ResourceError(
+                f"{what} {quote_path(path)} was killed (SIGKILL), most likely out of memory; "
+                f"give it more with --read-memory-mb (now {memory_mb}) or free memory on this machine."
+            )
+        if code < 0:
+            raise _child_failure(InputError(
+                f"{what} {quote_path(path)} crashed the USD library ({_signal_name(code)}){_last_words(err_path)}; "
+                "the file is corrupt or was changed while it was read. Re-export it, or check it with usdchecker."
+            ))
+        raise InputError(f"{what} {quote_path(path)} stopped unexpectedly (exit {code}){_last_words(err_path)}; "
+                         "re-export the file.")
+    kind, value = message
+    if kind == "ok":
+        return value
+    if kind == "error":
+        raise value
+    if kind == "memory":
+        raise ResourceError(
+            f"{what} {quote_path(path)} needs more than the {memory_mb} MiB allowed; "
+            "raise --read-memory-mb if the file is legitimately this large."
+        )
+    raise RuntimeError(f"{what} {safe_text(path)} failed in the child process: {value}")

@@ -1,0 +1,106 @@
+"""Triangle helpers every room uses (numpy only): signed areas, edge matrices and their 2x2
+inverses, the one test for a degenerate triangle, orientation counts, and UV islands.
+
+Triangles are (t, 3, 2) arrays of corner positions (st or pixels); a UV map's triangles also
+come as (t, 3) value indices (``tri_values``), which say which corners share a UV value.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .tolerances import DEGENERATE_AREA, FLOAT32_UV_NOISE
+
+
+def signed_areas(tri_st: np.ndarray) -> np.ndarray:
+    """(t, 3, 2) -> (t,) signed areas, positive for counter-clockwise corners in st."""
+    a = tri_st[:, 1] - tri_st[:, 0]
+    b = tri_st[:, 2] - tri_st[:, 0]
+    return 0.5 * (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+
+
+def edge_matrix(tri: np.ndarray) -> np.ndarray:
+    """(t, 3, 2) triangles -> (t, 2, 2) with the edges corner0->1 and corner0->2 as columns."""
+    return np.stack([tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]], axis=2)
+
+
+def inverse_2x2(m: np.ndarray, tol: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(t, 2, 2) -> (inverses, (t,) ok); zero where |det| <= ``tol`` (not invertible)."""
+    det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+    ok = np.abs(det) > tol
+    safe = np.where(ok, det, 1.0)
+    inv = np.empty_like(m, dtype=np.float64)
+    inv[:, 0, 0] = m[:, 1, 1] / safe
+    inv[:, 0, 1] = -m[:, 0, 1] / safe
+    inv[:, 1, 0] = -m[:, 1, 0] / safe
+    inv[:, 1, 1] = m[:, 0, 0] / safe
+    inv[~ok] = 0.0
+    return inv, ok
+
+
+def islands(tri_values: np.ndarray) -> tuple[int, np.ndarray]:
+    """UV islands: triangles joined through shared UV values.
+
+    tri_values : (t, 3) int, the UV value index of each triangle corner.
+    Returns (count, (t,) island label of each triangle).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    t = len(tri_values)
+    if t == 0:
+        return 0, np.zeros(0, dtype=np.int64)
+    rows = np.repeat(np.arange(t), 3)
+    cols = t + tri_values.reshape(-1)
+    n = t + int(tri_values.max()) + 1
+    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(n, n))
+    _count, labels = connected_components(graph, directed=False)
+    tri_labels = labels[:t]
+    uniq, tri_labels = np.unique(tri_labels, return_inverse=True)
+    return len(uniq), tri_labels.reshape(-1)
+
+
+def count_orientation(tri_st: np.ndarray, tri_values: np.ndarray | None = None) -> tuple[int, int]:
+    """(flipped, degenerate) triangle counts of a map; see :func:`_orientation`."""
+    flipped, degenerate = _orientation(tri_st, tri_values)
+    return int(flipped.sum()), int(degenerate.sum())
+
+
+def flipped_mask(tri_st: np.ndarray, tri_values: np.ndarray | None = None) -> np.ndarray:
+    """(t,) bool: the triangles :func:`count_orientation` counts as flipped."""
+    return _orientation(tri_st, tri_values)[0]
+
+
+def _orientation(tri_st: np.ndarray, tri_values: np.ndarray | None):
+    """(flipped, degenerate) triangles of a map.
+
+    Degenerate: see :func:`degenerate_mask`. Flipped: opposite in sign to the area-weighted
+    orientation of the triangle's island (``tri_values`` gives the UV value of each corner;
+    without it, the whole map is one island). A mirrored island is not a fold; a triangle
+    turned over inside its island is.
+    """
+    areas = signed_areas(tri_st)
+    degenerate = degenerate_mask(tri_st)
+    if tri_values is None:
+        labels = np.zeros(len(areas), dtype=np.int64)
+    else:
+        _n, labels = islands(tri_values)
+    weight = np.where(degenerate, 0.0, areas)
+    dominant = np.sign(np.bincount(labels, weights=weight, minlength=int(labels.max(initial=0)) + 1))
+    dominant[dominant == 0] = 1.0
+    flipped = (~degenerate) & (np.sign(areas) != dominant[labels])
+    return flipped, degenerate
+
+
+def degenerate_mask(tri_st: np.ndarray) -> np.ndarray:
+    """(t,) bool: triangles with no reliable orientation.
+
+    Twice the area at most ``DEGENERATE_AREA`` of the longest edge squared plus two float32
+    ulps (``FLOAT32_UV_NOISE``, at 1.0) times the longest edge: UVs stored as float32 carry that
+    much noise, so a smaller area has no reliable sign."""
+    a = tri_st[:, 1] - tri_st[:, 0]
+    b = tri_st[:, 2] - tri_st[:, 0]
+    c = b - a
+    twice_area = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+    longest2 = np.maximum(np.maximum(np.einsum("ij,ij->i", a, a), np.einsum("ij,ij->i", b, b)), np.einsum("ij,ij->i", c, c))
+    return twice_area <= DEGENERATE_AREA * longest2 + FLOAT32_UV_NOISE * np.sqrt(longest2)

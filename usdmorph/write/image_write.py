@@ -1,0 +1,134 @@
+"""OpenEXR and OpenImageIO out: the warped textures as EXRs (scanlines, or tiled and
+MIP-mapped through maketx), PNG pictures for people, and the read-back check of a written
+EXR. Paths given here are staging paths: committing them is ``write/commit.py``'s job.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import OpenEXR
+import OpenImageIO as oiio
+
+from .. import channels
+from ..channels import linear_to_srgb
+from ..errors import WriteError, quote_path, safe_text
+from ..read.image_read import STRAIGHT_ALPHA_KEY, _oiio_error
+
+TILE = 64
+
+
+def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = None, half: bool = True,
+              compression: str = "zip", tiled: bool = False, layout: str = "RGB") -> None:
+    """Write (h, w, len(layout)) float32 scene-linear as an EXR with the layout's channels (Y,
+    Y A, R G B or R G B A; colour straight, see ``channels``): scanlines, or 64x64 tiles with a
+    full MIP pyramid (2x2 box-filtered levels down to 1x1) when ``tiled``, what farm renderers
+    read fastest.
+
+    No DateTime or host data is stamped, so equal pixels give equal bytes (faults.md R11).
+    """
+    data = np.asarray(pixels, dtype=np.float32)
+    if half and data.size and (data.max() > 65504.0 or data.min() < -65504.0):
+        data = np.clip(data, -65504.0, 65504.0)  # beyond half's range: clamp, never inf
+    names = [*layout]
+    if data.ndim != 3 or data.shape[2] != len(names):
+        raise ValueError(f"pixels of shape {data.shape} do not hold the channels {layout}")
+    metadata = dict(metadata or {})
+    if channels.has_alpha(layout):
+        metadata[STRAIGHT_ALPHA_KEY] = "straight: colour is not premultiplied, as UsdPreviewSurface's diffuseColor"
+    if tiled:
+        _write_tiled_exr(path, data, metadata, half, compression, names)
+        return
+    header = {"compression": _EXR_CODES[compression], "type": OpenEXR.scanlineimage}
+    for key, value in sorted((metadata or {}).items()):
+        header[key] = str(value)
+
+    def plane(i: int) -> np.ndarray:
+        p = np.ascontiguousarray(data[..., i])
+        return p.astype(np.float16) if half else p
+
+    # numpy's float16 conversion releases the GIL: one plane per thread
+    with ThreadPoolExecutor(max_workers=len(names)) as pool:
+        planes = list(pool.map(plane, range(len(names))))
+    try:
+        OpenEXR.File(header, dict(zip(names, planes))).write(path)
+    except Exception as exc:  # noqa: BLE001 - OpenEXR raises RuntimeError/OSError alike
+        raise WriteError(f"cannot write {quote_path(path)}: {safe_text(exc)}; check free space and permissions.") from exc
+
+
+_EXR_CODES = {
+    "zip": OpenEXR.ZIP_COMPRESSION, "zips": OpenEXR.ZIPS_COMPRESSION, "piz": OpenEXR.PIZ_COMPRESSION,
+    "dwaa": OpenEXR.DWAA_COMPRESSION, "dwab": OpenEXR.DWAB_COMPRESSION, "zstd": OpenEXR.ZSTD_COMPRESSION,
+    "rle": OpenEXR.RLE_COMPRESSION, "none": OpenEXR.NO_COMPRESSION,
+}
+
+
+def _write_tiled_exr(path: str, data: np.ndarray, metadata: dict, half: bool, compression: str,
+                     names: list[str]) -> None:
+    """OpenImageIO's maketx: 64x64 tiles, a box-filtered MIP pyramid down to 1x1. The path is
+    a staging file (faults.md D2: OpenImageIO truncates what it writes to)."""
+    buf = oiio.ImageBuf(np.ascontiguousarray(data))
+    spec = buf.specmod()
+    spec.channelnames = tuple(names)
+    spec.alpha_channel = names.index("A") if "A" in names else -1
+    for key, value in sorted(metadata.items()):
+        spec.attribute(key, str(value))
+    spec.attribute("DateTime", "2000:01:01 00:00:00")  # fixed: equal pixels, equal bytes (D13)
+    config = oiio.ImageSpec()
+    config.set_format(oiio.HALF if half else oiio.FLOAT)
+    config.attribute("maketx:filtername", "box")
+    config.attribute("maketx:fileformatname", "openexr")
+    config.attribute("compression", compression)
+    config.attribute("tile_width", TILE)
+    config.attribute("tile_height", TILE)
+    config.attribute("DateTime", "2000:01:01 00:00:00")
+    if not oiio.ImageBufAlgo.make_texture(oiio.MakeTxTexture, buf, path, config):
+        raise WriteError(f"cannot write {quote_path(path)}: {safe_text(oiio.geterror()) or 'maketx failed'}; "
+                         "check free space and permissions.")
+
+
+def write_png(path: str, pixels: np.ndarray, linear: bool = True) -> None:
+    """Write a picture for people: (h, w, 1-4) float (Y, Y A, R G B, R G B A), straight
+    colour, encoded as 8-bit sRGB PNG (alpha stays linear)."""
+    data = np.asarray(pixels, dtype=np.float32)
+    n_colour = 1 if data.shape[2] <= 2 else 3
+    rgb = linear_to_srgb(data[..., :n_colour]) if linear else np.clip(data[..., :n_colour], 0, 1)
+    if data.shape[2] in (2, 4):
+        rgb = np.concatenate([rgb, np.clip(data[..., -1:], 0, 1)], axis=2)
+    out8 = np.round(rgb * 255.0).astype(np.uint8)
+    spec = oiio.ImageSpec(out8.shape[1], out8.shape[0], out8.shape[2], "uint8")
+    spec.attribute("oiio:UnassociatedAlpha", 1)  # the colour is straight: store it as it is
+    out = oiio.ImageOutput.create(path)
+    if out is None or not out.open(path, spec):
+        raise WriteError(f"cannot write {quote_path(path)}: {_oiio_error(out)}; check the folder exists and is writable.")
+    ok = out.write_image(out8)
+    out.close()
+    if not ok:
+        raise WriteError(f"cannot write {quote_path(path)}: {_oiio_error(out)}; check free space.")
+
+
+def text_strip(width: int, height: int, text: str, size: int = 14) -> np.ndarray:
+    """(height, width, 3) float32: ``text`` in black on white, in OpenImageIO's own font."""
+    buf = oiio.ImageBuf(oiio.ImageSpec(width, height, 3, "float"))
+    oiio.ImageBufAlgo.fill(buf, (1.0, 1.0, 1.0))
+    oiio.ImageBufAlgo.render_text(buf, 4, (height + size) // 2 - 2, text, size, "", (0.0, 0.0, 0.0))
+    return np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(height, width, 3)
+
+
+def verify_exr(path: str, size: tuple[int, int]) -> None:
+    """Re-open a written EXR and decode it whole, every MIP level: the file on disk is complete
+    and of ``size``."""
+    inp = oiio.ImageInput.open(path)
+    ok = inp is not None and (inp.spec().width, inp.spec().height) == tuple(size)
+    level = 0
+    while ok:
+        ok = inp.read_image(0, level, 0, inp.spec().nchannels, "half") is not None
+        level += 1
+        if not inp.seek_subimage(0, level):
+            break
+    if inp is not None:
+        inp.close()
+    if not ok:
+        raise WriteError(f"written texture {quote_path(path)} does not read back complete; check the disk.")
+

@@ -1,0 +1,14 @@
+"""Read back what was written, in a fresh process (no cached layers, no shared state)."""
+
+from __future__ import annotations
+
+from . import image_write
+from .usd_write import verify_stage
+
+
+def verify_staged(stage_path: str, textures: list[str], size: tuple[int, int]) -> None:
+    """The staged stage opens, holds the morph mesh, resolves every asset it names, and every
+    EXR decodes whole at ``size``; raises ``WriteError`` otherwise."""
+    verify_stage(stage_path)
+    for path in textures:
+        image_write.verify_exr(path, size)
