@@ -92,9 +92,10 @@ class MaterialInput:
 
 @dataclass(frozen=True)
 class MeshData:
-    """One input mesh, read at one time code, in its own local space.
+    """One input mesh, read at one time code, in world space.
 
-    points : (n, 3) float64 (the target's already converted into the source's up axis and units).
+    points : (n, 3) float64, the mesh's points times its local-to-world transform at the read
+    time (the target's then converted into the source's up axis and units).
     face_counts : (f,) int64.  face_indices : (c,) int64.
     """
 
@@ -112,6 +113,8 @@ class MeshData:
     time: str = "default"
     conversion: str = ""
     material: tuple[MaterialInput, ...] = ()  # the surface's other inputs that are authored
+    transform: tuple = ()  # the local-to-world 4x4 (USD's row-vector convention) applied; () for none
+    transform_time: str = ""  # when it was read ("default", "1", "1 (first time sample)")
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import numpy as np
 from . import channels
 from . import report as reporting
 from ._version import __version__
-from .errors import InputError, quote_path
+from .errors import OutputError, quote_path
 from .files import write_json_atomic
 from .material.inputs import Channel, morph_channels
 from .material.keys import TextureSet, texture_set
@@ -28,7 +28,7 @@ from .read import image_read
 from .read.inputs import read_meshes
 from .read.textures import atlas_side, read_colour
 from .runtime import progress
-from .runtime.isolate import run_isolated
+from .runtime.isolate import DEFAULT_TIMEOUT_S, run_isolated
 from .udim import tiles_used, udim_layout
 from .uv.packing import default_padding
 from .uv.shared_map import build_shared_map
@@ -117,6 +117,7 @@ def morph(source: str, target: str, output: str, options: MorphOptions | None = 
         return _skipped(output, o.run)
     named = [source, target, o.read.source_texture or "", o.read.target_texture or ""]
     commit.check_output(output, named, o.run.force)
+    commit.check_side_outputs(o.run.report, o.run.debug_images)
     schema.register()
     image_read.configure(o.run.threads)
     set_threads(o.run.threads)
@@ -254,7 +255,8 @@ def _warp_inputs(inputs: Inputs, decoded: Decoded, shared: Shared, o: TextureOpt
         return []
     named = sorted({m.name for m in (*src.material, *tgt.material)})
     with timer.step("warp_inputs", f"morphing the material's other inputs: {', '.join(named)}"):
-        extra = morph_channels(src, tgt, shared.coverage, inputs.tris.corners, o.filter, o.working_space)
+        extra = morph_channels(src, tgt, shared.coverage, inputs.tris.corners, o.filter, o.working_space,
+                               shared.uv.corners()[inputs.tris.corners])
     if decoded.opacity and any(ch.name == "opacity" for ch in extra):
         # one side's opacity is its colour texture's alpha, the other's its own input: one
         # network input cannot take both; the alpha (A = 1 where a side has none) wins
@@ -293,7 +295,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
             check = dict(stage_path=staging.stage_path, textures=staged, size=(shared.size, shared.size))
             if o.run.isolate:
                 run_isolated("usdmorph.write.verify", "verify_staged", check, what="verifying", path=output,
-                             timeout=o.run.read_timeout)
+                             timeout=o.run.read_timeout or DEFAULT_TIMEOUT_S)
             else:
                 verify_staged(**check)
         staging.commit()
@@ -303,5 +305,5 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
 def _write_report(path: str, data: dict) -> None:
     try:
         write_json_atomic(path, data)
-    except OSError as exc:
-        raise InputError(f"cannot write the report {quote_path(path)}: {exc.strerror}; choose another --report path.") from None
+    except OSError as exc:  # checked before the run (commit.check_side_outputs): changed since
+        raise OutputError(f"cannot write the report {quote_path(path)}: {exc.strerror}; choose another --report path.") from None

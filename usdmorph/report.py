@@ -42,6 +42,8 @@ def describe_input(mesh: MeshData, image: Image) -> dict:
         "up_axis": mesh.up_axis,
         "meters_per_unit": mesh.meters_per_unit,
         "frame_conversion": mesh.conversion or "none",
+        "transform": [list(row) for row in mesh.transform] if mesh.transform else "identity",
+        "transform_time": mesh.transform_time,
         "texture": {
             "file": mesh.texture.name if mesh.texture else image.path,
             "found_on": mesh.texture.origin if mesh.texture else "",

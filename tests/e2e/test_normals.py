@@ -103,3 +103,68 @@ def test_without_the_turn_the_normals_would_be_wrong():
     np.testing.assert_allclose(u, r, atol=1e-12)
     mirrored = tangent_turns((tri - 0.3) * [-1, 1] + 0.5, tri)[0]
     np.testing.assert_allclose(mirrored, np.diag([-1.0, 1.0]), atol=1e-12)
+
+
+def _twisted(points: np.ndarray) -> np.ndarray:
+    """The sheet squashed to 40 % in y and twisted up to 70 degrees about its x axis."""
+    x, y = points[:, 0], 0.4 * (points[:, 1] - 0.5)
+    a = np.radians(70.0) * x
+    return np.stack([x, y * np.cos(a), y * np.sin(a) + 0.3 * (x - 0.5) ** 2], axis=1)
+
+
+def _tangent_field(st: np.ndarray) -> np.ndarray:
+    """A normal-map perturbation defined in a map's own tangent space, as a function of st."""
+    n = np.stack([0.4 * np.sin(2 * np.pi * st[..., 0]), 0.3 * np.cos(3 * np.pi * st[..., 1]), np.ones(st.shape[:-1])], -1)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def _tangent_image(uv_map) -> np.ndarray:
+    x = (np.arange(SIZE) + 0.5) / SIZE
+    s, t = np.meshgrid(x, 1.0 - x)
+    return ((_tangent_field(np.stack([s, t], -1)) + 1.0) / 2.0).astype(np.float32)
+
+
+def test_normal_maps_on_a_stretched_map_shade_as_their_inputs_do(tmp_path):
+    """Issue 15, item 3: the same UV layout on a squashed and twisted target. Each end's normal
+    map is re-expressed with that end's 3D tangent frames, so the shading normal a renderer
+    rebuilds from the output (per-triangle frames of the shared map on that end's geometry,
+    Gram-Schmidt) is the one the input gives on its own geometry. 0.4.0's 2D turn was 4.6 degrees
+    off on average, 17 at p95, 31 at most on the target side; the goal is 0.5 / 2."""
+    from usdmorph.warp.normals import tangent_frames
+
+    points, counts, indices, base = grid_mesh(10, 10, quads=False)
+    geometry = {"s": points, "t": _twisted(points)}
+    uvs = {"s": similarity(base, 20.0, 0.7), "t": similarity(base, -35.0, 0.75)}
+    folder = tmp_path / "in"
+    folder.mkdir()
+    layers = []
+    normal = {}
+    for role in ("s", "t"):
+        colour = write_texture(str(folder / f"{role}_colour.exr"), analytic(np.random.default_rng(0).random((SIZE, SIZE, 2))))
+        normal[role] = write_texture(str(folder / f"{role}_normal.exr"), _tangent_image(uvs[role]))
+        layers.append(write_mesh_layer(str(folder / f"{role}.usda"), geometry[role], counts, indices, uvs[role], None,
+                                       "vertex", colour, root=role.upper(),
+                                       inputs={"normal": (normal[role], "rgb", (2, 2, 2, 1), (-1, -1, -1, 0))}))
+    r = usdmorph.morph(*layers, str(tmp_path / "m.usdc"), frames=(1, 48), texture_size=512)
+    files = r.report["material_inputs"]["normal"]["files"]
+    tri = triangulate(counts)
+    shared = r.shared_uv.corners()[tri.corners]
+    rng = np.random.default_rng(3)
+    k = rng.integers(0, len(shared), 6000)
+    w = rng.dirichlet((4, 4, 4), len(k))
+    at_shared = np.einsum("nj,njc->nc", w, shared[k])
+    stats = {}
+    for role, name in (("s", files[0]), ("t", files[-1])):
+        tri_points = geometry[role][indices][tri.corners]
+        own = uvs[role][indices][tri.corners]
+        ti, bi, n, _ok = (a[k] for a in tangent_frames(tri_points, own))
+        truth = _tangent_field(np.einsum("nj,njc->nc", w, own[k]))  # what the input shows, on its own
+        want = ti * truth[:, :1] + bi * truth[:, 1:2] + n * truth[:, 2:]
+        ts, bs, n, _ok = (a[k] for a in tangent_frames(tri_points, shared))
+        got_t = bilinear(image_read.read_texture(name, data=True).pixels, at_shared)
+        got = ts * got_t[:, :1] + bs * got_t[:, 1:2] + n * got_t[:, 2:]
+        got /= np.linalg.norm(got, axis=1, keepdims=True)
+        err = np.degrees(np.arccos(np.clip((got * want).sum(1), -1, 1)))
+        stats[role] = (err.mean(), np.percentile(err, 95), err.max())
+    for mean, p95, _worst in stats.values():
+        assert mean < 0.5 and p95 < 2.0, stats

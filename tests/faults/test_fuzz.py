@@ -37,11 +37,13 @@ SAVED = sorted(f for f in os.listdir(CRASHES) if f.endswith((".usda", ".usdc")))
 @pytest.mark.skipif(not SAVED, reason="no crashing mutants saved yet")
 @pytest.mark.parametrize("name", SAVED)
 def test_saved_crashers_end_as_a_clean_error(name, tmp_path, capsys):
-    """crash_*: SIGSEGV in Usd.Stage.Open or a value read; hang_*: no answer in 10 s (faults.md C1, C2)."""
+    """crash_*: SIGSEGV in Usd.Stage.Open or a value read; hang_*: no answer in 10 s, memory
+    growing (faults.md C1, C2). On the reader's budget for their few KB (2 GiB) a hang ends
+    either at the timeout or when USD runs out of the memory it may have, whichever is first."""
     target = os.path.join(SAMPLES, "box_to_sphere", "sphere.usda")
     timeout = "4" if name.startswith("hang_") else "20"
     code, _o, err = run([os.path.join(CRASHES, name), target, "-o", tmp_path / "m.usdc", "--read-timeout", timeout], capsys)
     assert code == 65, err
     assert name in err and "Traceback" not in err
-    assert ("did not finish" in err) if name.startswith("hang_") else True
+    assert ("did not finish" in err or "cannot be opened" in err) if name.startswith("hang_") else True
     assert not (tmp_path / "m.usdc").exists()

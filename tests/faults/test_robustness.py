@@ -3,6 +3,7 @@
 Short deterministic versions of the campaigns in tools/campaigns.py."""
 
 import os
+import re
 import resource
 import signal
 import subprocess
@@ -72,7 +73,7 @@ def test_a_held_lock_makes_a_second_writer_exit_75(tmp_path, capsys):
     assert "another usdmorph" in err and "m.usdc" in err and f"pid {os.getpid()}" in err
     assert not out.exists()
     assert run([*BOX, "-o", out, "-q"], capsys)[0] == 0
-    assert not (tmp_path / "m.usdc.lock").exists()
+    assert not (tmp_path / ".m.usdc.lock").exists()
 
 
 def test_a_killed_lock_holder_does_not_leave_the_output_stuck(tmp_path, capsys):
@@ -85,7 +86,7 @@ def test_a_killed_lock_holder_does_not_leave_the_output_stuck(tmp_path, capsys):
     assert run([*BOX, "-o", out, "-q"], capsys)[0] == 75
     holder.kill()
     holder.wait()
-    assert (tmp_path / "m.usdc.lock").exists()  # left by the killed holder ...
+    assert (tmp_path / ".m.usdc.lock").exists()  # left by the killed holder, hidden ...
     assert run([*BOX, "-o", out, "-q"], capsys)[0] == 0  # ... and reused
     assert campaigns.strays(str(out)) == []
 
@@ -169,3 +170,80 @@ def test_a_script_without_a_main_guard_can_call_morph(tmp_path):
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=str(tmp_path))
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["run", "120.0"]  # the script ran exactly once
+
+
+def test_a_full_disk_fails_cleanly_and_leaves_no_lock(tmp_path, capsys, monkeypatch):
+    """Issue 15, item 7: on a full disk the lock's own few bytes could not be written: exit 70
+    (internal error) and ``m.usdc.lock`` left behind. Now the lock holds without them, the run
+    ends with the disk-full error (74), and nothing is left beside the output. (By hand, on a
+    full 64 KiB tmpfs: exit 74, the folder as it was.)"""
+    import errno
+
+    from usdmorph.write import commit
+
+    real_write = os.write
+
+    def full_disk_write(fd, data):
+        if b'"pid"' in bytes(data):  # the lock's holder record
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_write(fd, data)
+
+    class Full:
+        f_bavail, f_frsize = 0, 4096
+
+    monkeypatch.setattr(commit.os, "write", full_disk_write)
+    monkeypatch.setattr(commit.os, "statvfs", lambda _p: Full())
+    out = tmp_path / "m.usdc"
+    code, _o, err = run([*BOX, "-o", out], capsys)
+    assert code == 74, err
+    assert "free" in err and err.count("usdmorph: error:") == 1
+    assert os.listdir(tmp_path) == []  # no output, no texture folder, no staging, no lock, hidden or not
+
+
+@pytest.mark.parametrize("flag, where", [("--report", "missing/r.json"), ("--report", "ro/r.json"),
+                                         ("--report", "dir"), ("--debug-images", "ro/pics"), ("--debug-images", "afile")])
+def test_an_unwritable_report_or_picture_folder_is_refused_before_anything_is_written(tmp_path, capsys, flag, where):
+    """Issue 15, item 8: an unwritable --report failed after the output was committed (exit 65,
+    output written). Now it is exit 73 before the run, and nothing is written."""
+    (tmp_path / "ro").mkdir()
+    (tmp_path / "dir").mkdir()
+    (tmp_path / "afile").write_text("x")
+    os.chmod(tmp_path / "ro", 0o555)
+    out = tmp_path / "out" / "m.usdc"
+    try:
+        code, _o, err = run([*BOX, "-o", out, flag, tmp_path / where], capsys)
+        if os.geteuid() == 0 and where.startswith("ro/"):
+            pytest.skip("root writes into read-only folders")
+    finally:
+        os.chmod(tmp_path / "ro", 0o755)
+    assert code == 73, err
+    assert err.count("usdmorph: error:") == 1 and where.split("/")[0] in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_readers_budget_follows_the_size_of_the_layers(tmp_path):
+    """Issue 15, item 5: the reader's timeout and memory cap grow from a floor with the bytes of
+    the layers read, never past the old defaults."""
+    from usdmorph.runtime.isolate import DEFAULT_TIMEOUT_S, default_memory_mb, read_budget
+
+    small = tmp_path / "s.usda"
+    small.write_bytes(b"#usda 1.0\n")
+    assert read_budget([str(small), str(small)]) == (10.0, min(2048, default_memory_mb()))
+    big = tmp_path / "b.usdc"
+    with open(big, "wb") as f:
+        f.truncate(50 * 2**20)  # 50 MiB (sparse)
+    seconds, memory = read_budget([str(small), str(big)])
+    assert seconds == min(DEFAULT_TIMEOUT_S, 10.0 + 100.0) and memory == min(default_memory_mb(), 2048 + 1200)
+    assert read_budget([str(tmp_path / "missing.usda")]) == (10.0, min(2048, default_memory_mb()))
+
+
+def test_a_few_kb_that_nest_without_end_are_refused_on_the_default_budget(tmp_path, capsys):
+    """faults.md C6: 200 KB of nested tuples grew the reader past 4 GiB over 25-41 s on 0.4.0's
+    defaults (120 s, half the machine). On the budget of its size (10 s, 2 GiB) it is refused
+    as a memory or time problem, naming the file (by hand: exit 33 after 7.5 s)."""
+    deep = tmp_path / "deep.usda"
+    deep.write_bytes(b'#usda 1.0\ndef Mesh "M" {\n double3 a = ' + b"(" * 100_000 + b"1" + b")" * 100_000 + b"\n}\n")
+    code, _o, err = run([deep, BOX[1], "-o", tmp_path / "m.usdc"], capsys)
+    assert code in (33, 65), err
+    assert "deep.usda" in err and re.search(r"more than the 20\d\d MiB|within 1\d(\.\d)? s", err), err
+    assert not (tmp_path / "m.usdc").exists()

@@ -179,6 +179,30 @@ def morph_stage_errors(stage: Usd.Stage, source_points, target_points, start: fl
             need(tex.GetInput("sourceColorSpace").Get() == "raw", "fallback sourceColorSpace")
             reader, _ = _source_of(tex.GetInput("st"))
             need(reader is not None and reader.GetIdAttr().Get() == "UsdPrimvarReader_float2", "fallback st reader")
+    errors += shader_default_errors(stage)
     errors += validation_errors(stage)
     errors += materialx_errors(stage)
+    return errors
+
+
+def shader_default_errors(stage: Usd.Stage) -> list[str]:
+    """Every time-sampled shader or material input also has a default value (clients that read
+    materials at the default time, Blender's importer among them, find one), the default is the
+    value at the first sample (the source end), and no input is time-sampled with one value."""
+    errors = []
+    for prim in stage.Traverse():
+        if not (prim.IsA(UsdShade.Shader) or prim.IsA(UsdShade.Material)):
+            continue
+        for attr in prim.GetAttributes():
+            if not attr.GetName().startswith("inputs:") or not attr.GetNumTimeSamples():
+                continue
+            samples = attr.GetTimeSamples()
+            default = attr.Get(Usd.TimeCode.Default())
+            first = attr.Get(samples[0])
+            if default is None:
+                errors.append(f"{attr.GetPath()} is time-sampled with no default")
+            elif default != first:
+                errors.append(f"{attr.GetPath()} default {default} is not its first sample {first}")
+            if len({str(attr.Get(t)) for t in samples}) == 1:
+                errors.append(f"{attr.GetPath()} is time-sampled with one value (author a plain value)")
     return errors

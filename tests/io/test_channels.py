@@ -112,3 +112,33 @@ def test_greyscale_stays_one_channel_and_meets_colour_as_colour(tmp_path):
     assert r.report["exr"]["channels"] == "RGB" and all(_channels(p) == ("R", "G", "B") for p in r.textures)
     src = image_read.read_texture(r.textures[0]).pixels
     np.testing.assert_array_equal(src[..., 0], src[..., 2])  # the grey end is grey in colour
+
+
+def _z_only_exr(path) -> str:
+    """An EXR whose only channel is a depth, Z (what a renderer's depth pass writes)."""
+    import OpenEXR
+
+    z = np.linspace(0.0, 5.0, 16 * 16, dtype=np.float32).reshape(16, 16)
+    OpenEXR.File({"type": OpenEXR.scanlineimage, "compression": OpenEXR.ZIP_COMPRESSION}, {"Z": z}).write(str(path))
+    return str(path)
+
+
+def test_a_depth_only_exr_is_not_taken_as_a_colour(tmp_path, capsys):
+    """Issue 15, item 6: a Z-only EXR feeding diffuseColor was morphed as grey (exit 0)."""
+    from conftest import run
+
+    points, counts, indices, base = grid_mesh(3, 3)
+    z = _z_only_exr(tmp_path / "depth.exr")
+    s, t = (write_mesh_layer(str(tmp_path / f"{n}.usda"), points, counts, indices, base, interpolation="vertex", texture=z)
+            for n in "st")
+    code, _out, err = run([s, t, "-o", tmp_path / "out" / "m.usdc"], capsys)
+    assert code == 65, err
+    line = err.strip().splitlines()[-1]
+    assert "depth.exr" in line and "channels Z" in line and "not a colour" in line
+    assert not (tmp_path / "out").exists()  # nothing written
+
+
+def test_a_data_input_reads_its_one_channel_whatever_its_name(tmp_path):
+    z = _z_only_exr(tmp_path / "depth.exr")
+    img = image_read.read_texture(z, data=True)
+    assert img.channels == "Y" and np.allclose(img.pixels[..., 0].ravel()[[0, -1]], [0.0, 5.0])

@@ -141,7 +141,7 @@ def test_usdz_input(tmp_path, samples):
     assert r.report["source"]["texture"]["file"].endswith("box.usdz[box.png]")
     stage = Usd.Stage.Open(str(tmp_path / "m.usdc"))
     mesh = next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))
-    assert mesh.GetAttribute("usdmorph:source:texture").Get().endswith("box.usdz[box.png]")
+    assert mesh.GetAttribute("usdmorph:source:texture").Get().path.endswith("box.usdz[box.png]")
     assert zipfile.is_zipfile(usdz)
 
 
@@ -258,3 +258,70 @@ def test_end_to_end_fidelity_through_the_written_exrs(tmp_path):
         db = psnr(bilinear(warped, at_shared), analytic(at_input, phase))
         print(f"end-to-end PSNR (phase {phase}): {db:.1f} dB")
         assert db > 80.0, db  # the default bicubic filter (bilinear: 76-78 dB)
+
+
+def _place(layer: str, root: str, ops) -> None:
+    """Give the layer's root Xform the xformOps ``ops``: (kind, value, time or None) each."""
+    from pxr import Gf, Sdf, UsdGeom
+
+    stage = Usd.Stage.Open(layer)
+    xf = UsdGeom.Xformable(stage.GetPrimAtPath(f"/{root}"))
+    made = {}
+    for kind, value, time in ops:
+        if kind not in made:
+            made[kind] = {"translate": xf.AddTranslateOp, "rotateY": xf.AddRotateYOp, "scale": xf.AddScaleOp}[kind]()
+        v = Gf.Vec3d(*value) if kind != "rotateY" else float(value)
+        made[kind].Set(v) if time is None else made[kind].Set(v, time)
+    stage.GetRootLayer().Save()
+    assert Sdf.Layer.FindOrOpen(layer)
+
+
+def _world(points, translate=(0, 0, 0), rotate_y=0.0, scale=(1, 1, 1)):
+    """USD's order for translate, rotateY, scale ops: p' = T R S p."""
+    a = np.radians(rotate_y)
+    r = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+    return (np.asarray(points) * scale) @ r.T + np.asarray(translate, dtype=np.float64)
+
+
+def test_meshes_are_morphed_in_world_space_with_their_transforms(tmp_path):
+    """Issue 14 (world space): each mesh is read with its local-to-world transform at the read
+    time, animated parents included; the output starts where the source sits and ends where the
+    target sits (the transforms are baked into the points)."""
+    from builders import grid_mesh, write_mesh_layer, write_texture
+
+    points, counts, indices, base = grid_mesh(3, 3)
+    tex = write_texture(str(tmp_path / "t.png"), np.full((8, 8, 3), 0.5, np.float32))
+    s = write_mesh_layer(str(tmp_path / "s.usda"), points, counts, indices, base, interpolation="vertex", texture=tex, root="S")
+    t = write_mesh_layer(str(tmp_path / "t.usda"), points, counts, indices, base, interpolation="vertex", texture=tex, root="T")
+    _place(s, "S", [("translate", (1, 2, 3), None), ("rotateY", 30.0, None), ("scale", (2, 2, 2), None)])
+    _place(t, "T", [("translate", (0, 0, 0), 1.0), ("translate", (5, 0, 0), 10.0)])
+    r = usdmorph.morph(s, t, str(tmp_path / "m.usda"), time=10.0, frames="1:10", texture_size=16)
+    stage = Usd.Stage.Open(str(tmp_path / "m.usda"))
+    mesh = UsdGeom.Mesh(next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)))
+    assert np.allclose(mesh.GetPointsAttr().Get(1), _world(points, (1, 2, 3), 30.0, (2, 2, 2)), atol=1e-5)
+    assert np.allclose(mesh.GetPointsAttr().Get(10), _world(points, (5, 0, 0)), atol=1e-5)
+    assert r.report["source"]["transform_time"] == "10" and r.report["target"]["transform"][3][:3] == [5.0, 0.0, 0.0]
+    assert np.allclose(UsdGeom.Xformable(mesh).ComputeLocalToWorldTransform(Usd.TimeCode(1)), np.eye(4))  # baked
+
+    # at the default time an animated parent has no value: its first time sample is used
+    r = usdmorph.morph(s, t, str(tmp_path / "d.usda"), texture_size=16)
+    assert r.report["target"]["transform_time"] == "1 (first time sample)"
+    stage = Usd.Stage.Open(str(tmp_path / "d.usda"))
+    mesh = UsdGeom.Mesh(next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)))
+    assert np.allclose(mesh.GetPointsAttr().Get(48), points, atol=1e-6)
+
+
+def test_a_mirroring_transform_keeps_the_faces_facing_out(tmp_path, caplog):
+    from builders import grid_mesh, write_mesh_layer, write_texture
+
+    points, counts, indices, base = grid_mesh(2, 2)
+    tex = write_texture(str(tmp_path / "t.png"), np.full((8, 8, 3), 0.5, np.float32))
+    s = write_mesh_layer(str(tmp_path / "s.usda"), points, counts, indices, base, interpolation="vertex", texture=tex, root="S")
+    _place(s, "S", [("scale", (-1, 1, 1), None)])
+    with caplog.at_level("WARNING", logger="usdmorph"):
+        usdmorph.morph(s, s, str(tmp_path / "m.usda"), texture_size=16)
+    stage = Usd.Stage.Open(str(tmp_path / "m.usda"))
+    mesh = UsdGeom.Mesh(next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)))
+    assert mesh.GetOrientationAttr().Get() == "leftHanded"
+    assert np.allclose(np.asarray(mesh.GetPointsAttr().Get(1))[:, 0], -points[:, 0])
+    assert any("mirrored by its transform" in m for m in caplog.messages)

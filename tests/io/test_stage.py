@@ -165,8 +165,9 @@ def test_texture_morph_api_records_provenance(morphed):
     assert prim.GetAttribute("usdmorph:version").Get() == usdmorph.__version__
     assert prim.GetAttribute("usdmorph:source:primPath").Get().endswith("/Mesh")
     layer_dir = os.path.dirname(stage.GetRootLayer().realPath)
-    assert os.path.samefile(os.path.join(layer_dir, prim.GetAttribute("usdmorph:source:layer").Get()), src)
-    assert os.path.samefile(os.path.join(layer_dir, prim.GetAttribute("usdmorph:target:layer").Get()), tgt)
+    assert os.path.samefile(os.path.join(layer_dir, prim.GetAttribute("usdmorph:source:layer").Get().path), src)
+    assert os.path.samefile(os.path.join(layer_dir, prim.GetAttribute("usdmorph:target:layer").Get().path), tgt)
+    assert os.path.samefile(prim.GetAttribute("usdmorph:source:layer").Get().resolvedPath, src)
     assert os.path.isfile(prim.GetAttribute("usdmorph:warped:sourceTexture").Get().resolvedPath)
 
 
@@ -272,3 +273,72 @@ def test_a_working_space_converts_the_light_and_is_recorded(tmp_path):
     assert files and all(f.GetColorSpace() == "acescg" for f in files)
     assert aces.report["exr"]["color_space"] == "acescg"
     assert validation_errors(stage) == [] and materialx_errors(stage) == []
+
+
+def test_time_sampled_shader_inputs_have_a_default_and_constant_inputs_are_plain(tmp_path):
+    """Blender's importer reads material inputs at the default time: a file or weight that has
+    only time samples reads as nothing there (the morph rendered magenta), and a constant input
+    authored as two equal samples lost its value (0.6 became 0.5). Issue 15, item 1."""
+    import numpy as np
+    from builders import grid_mesh, write_mesh_layer
+    from pxr import Usd, UsdShade
+    from stage_checks import shader_default_errors
+
+    import usdmorph
+
+    points, counts, indices, base = grid_mesh(4, 4)
+    tex = tmp_path / "t.png"
+    from usdmorph.write import image_write
+
+    image_write.write_png(str(tex), np.full((16, 16, 3), 0.5, np.float32))
+    layers = []
+    for name, roughness in (("a", 0.6), ("b", 0.6)):
+        layers.append(write_mesh_layer(str(tmp_path / f"{name}.usda"), points, counts, indices, base, indices,
+                                       interpolation="faceVarying", texture=str(tex),
+                                       inputs={"roughness": roughness}))
+    out = tmp_path / "m.usda"
+    usdmorph.morph(*layers, str(out), texture_size=32)
+    stage = Usd.Stage.Open(str(out))
+    assert shader_default_errors(stage) == []
+    preview = UsdShade.Shader(stage.GetPrimAtPath("/m/Looks/MorphMaterial/preview_surface"))
+    rough = preview.GetInput("roughness").GetAttr()
+    assert rough.GetNumTimeSamples() == 0 and rough.Get() == pytest.approx(0.6)
+    tex_file = UsdShade.Shader(stage.GetPrimAtPath("/m/Looks/MorphMaterial/preview_texture")).GetInput("file").GetAttr()
+    assert tex_file.Get(Usd.TimeCode.Default()).path.endswith("source_warped.exr")
+
+
+@pytest.mark.usd_warnings  # CreateNewUsdzPackage warns "Failed to resolve reference @0/box.png@" for every
+# file outside the layer's folder it remaps into the package (its own rewritten path, looked up
+# beside the original layer); the package itself resolves them, as the test checks
+def test_provenance_paths_follow_the_stage_when_it_is_flattened_or_packaged(tmp_path):
+    """Issue 15, item 9: the layers, textures and job inputs a morph records are asset paths,
+    so USD anchors them when the stage is flattened elsewhere and packs them into a .usdz,
+    instead of plain strings that point nowhere once the stage moves."""
+    from pxr import Sdf, UsdUtils
+
+    import usdmorph
+
+    box = [os.path.join(os.path.dirname(__file__), "..", "..", "sample_stages", "box_to_sphere", n)
+           for n in ("box.usda", "sphere.usda")]
+    out = tmp_path / "a" / "m.usda"
+    usdmorph.morph(*box, str(out), texture_size=32)
+    names = ("usdmorph:source:layer", "usdmorph:target:layer", "usdmorph:source:texture", "usdmorph:target:texture")
+
+    flat = tmp_path / "elsewhere" / "deeper" / "flat.usda"
+    flat.parent.mkdir(parents=True)
+    Usd.Stage.Open(str(out)).Flatten().Export(str(flat))
+    stage = Usd.Stage.Open(str(flat))
+    mesh = next(p for p in stage.Traverse() if p.HasAPI("TextureMorphAPI"))
+    for name in names:
+        assert mesh.GetAttribute(name).GetTypeName() == Sdf.ValueTypeNames.Asset
+        assert os.path.isfile(mesh.GetAttribute(name).Get().resolvedPath), name
+    inputs = mesh.GetAttribute("usdmorph:job:inputs").Get()
+    assert len(inputs) == 4 and all(os.path.isfile(a.resolvedPath) for a in inputs)
+
+    package = tmp_path / "m.usdz"
+    assert UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(str(out)), str(package))
+    stage = Usd.Stage.Open(str(package))
+    mesh = next(p for p in stage.Traverse() if p.HasAPI("TextureMorphAPI"))
+    for name in names:
+        resolved = mesh.GetAttribute(name).Get().resolvedPath
+        assert resolved.startswith(str(package)) and "[" in resolved, (name, resolved)  # inside the package

@@ -52,6 +52,7 @@ def _udim_source(tmp_path, tiles, points, counts, indices, uv):
     return folder, s, t_tex
 
 
+@pytest.mark.usd_warnings  # the <UDIM> quirk below: the provenance names the input's <UDIM> texture and layer
 def test_three_tiles_with_one_missing(tmp_path, caplog):
     points, counts, indices, base, uv, island = _three_tile_sheet()
     folder, s, t_tex = _udim_source(tmp_path, (1001, 1002), points, counts, indices, uv)  # 1003 is missing

@@ -76,8 +76,10 @@ def _select(pixels: np.ndarray, layout: str, inp: MaterialInput, mx_type: str) -
 
 
 def morph_channels(src: MeshData, tgt: MeshData, coverage: Coverage, tri_corners: np.ndarray, filter: str,
-                   working_space: str) -> list[Channel]:
-    """Every channel of the morph besides diffuseColor, in ``SURFACE_INPUTS`` order."""
+                   working_space: str, shared_st: np.ndarray | None = None) -> list[Channel]:
+    """Every channel of the morph besides diffuseColor, in ``SURFACE_INPUTS`` order.
+    ``shared_st``: (t, 3, 2) the shared map's triangles in its own (UDIM) space, for the
+    tangent frames of normal maps (each end's on that end's geometry)."""
     by_side = [{m.name: m for m in mesh.material} for mesh in (src, tgt)]
     decoded: dict[tuple, tuple[Image, np.ndarray | float]] = {}  # one decode per file and mode (an ORM texture feeds three inputs)
     out = []
@@ -111,8 +113,10 @@ def morph_channels(src: MeshData, tgt: MeshData, coverage: Coverage, tri_corners
             input_tri = mesh.uv.corners()[tri_corners] / grid  # UDIM space -> the mosaic
             # data may be signed once scale and bias are applied (a normal in [-1, 1]): no clamp at 0
             pixels[i] = warp_texture(plane, coverage, input_tri, wrap=ref.wrap, filter=filter, signed=data)
-            if kind == "normal":  # the tangent frame turns (or mirrors) with the shared map
-                reframe_normals(pixels[i], coverage, input_tri)
+            if kind == "normal":  # each end's normals in the shared map's frames on that end's geometry
+                tri_points = mesh.points[mesh.face_indices[tri_corners]]
+                reframe_normals(pixels[i], coverage, mesh.uv.corners()[tri_corners], tri_points,
+                                coverage.tri_st if shared_st is None else shared_st)
             sources.append(f"{ref.name} ({inp.output})")
         out.append(Channel(name=name, kind=kind, mx_type=mx_type, pixels=(pixels[0], pixels[1]),
                            values=(values[0], values[1]), sources=(sources[0], sources[1])))

@@ -81,16 +81,21 @@ STRAIGHT_ALPHA_KEY = "usdmorph:alpha"
 _GREY_NAMES = ("Y", "R", "L", "GRAY", "GREY", "I")
 
 
-def _select_channels(names: tuple[str, ...], where: str) -> tuple[list[int], str]:
+def _select_channels(names: tuple[str, ...], where: str, data: bool = False) -> tuple[list[int], str]:
     """Which channels to read, by name, and the layout they make (``channels.LAYOUTS``):
-    R, G, B (+ A), or one grey channel (Y, or the only channel) (+ A)."""
+    R, G, B (+ A), or one grey channel (+ A). A colour texture's grey channel must be named
+    as one (Y, R, L, GRAY, GREY, I): a depth (Z) or other data channel is not a colour. A data
+    texture (roughness, displacement ...) may hold any one channel (+ A)."""
     upper = [n.upper() for n in names]
     alpha = [upper.index("A")] if "A" in upper else []
     if all(c in upper for c in "RGB"):
         return [upper.index("R"), upper.index("G"), upper.index("B"), *alpha], "RGB" + ("A" if alpha else "")
     grey = [i for i, n in enumerate(upper) if n != "A"]
-    if len(grey) == 1 and (upper[grey[0]] in _GREY_NAMES or len(names) <= 2):
+    if len(grey) == 1 and (upper[grey[0]] in _GREY_NAMES or (data and len(names) <= 2)):
         return [grey[0], *alpha], "Y" + ("A" if alpha else "")
+    if not data:
+        raise InputError(f"texture {where} has channels {', '.join(names)} and no R, G, B or Y, so it is not a "
+                         "colour; feed a colour input an R, G, B or Y image, or rename its channels (oiiotool --ch).")
     raise InputError(f"texture {where} has channels {', '.join(names)} and no R, G, B or Y; "
                      "write the colour as R, G, B (e.g. oiiotool --ch).")
 
@@ -172,7 +177,7 @@ def _read_texture(path: str, origin: str = "", color_space: str = "auto", data: 
         pixels = full
     if not np.all(np.isfinite(pixels)):
         pixels = np.nan_to_num(pixels, nan=0.0, posinf=65504.0, neginf=-65504.0)
-    picked, layout = _select_channels(tuple(spec.channelnames), where)
+    picked, layout = _select_channels(tuple(spec.channelnames), where, data)
     pixels = pixels[..., picked]
     is_integer = spec.format.basetype in (oiio.UINT8, oiio.UINT16, oiio.INT8, oiio.INT16)
     mode = color_space.lower()

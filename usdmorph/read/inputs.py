@@ -3,11 +3,14 @@ that crashes or hangs the USD library ends as an error naming it, never as a cra
 
 from __future__ import annotations
 
+import logging
 import os
 
 from ..errors import UsdMorphError, quote_path
 from ..model import MeshData
-from ..runtime.isolate import run_isolated
+from ..runtime.isolate import read_budget, run_isolated
+
+log = logging.getLogger("usdmorph")
 
 #: what the child runs: ``read/usd_mesh.read_inputs``
 READER = ("usdmorph.read.usd_mesh", "read_inputs")
@@ -24,7 +27,11 @@ def read_meshes(source: str, target: str, read, run, scratch: str) -> tuple[Mesh
         from .usd_mesh import read_inputs
 
         return read_inputs(**kwargs)
-    return _read_isolated(kwargs, run.read_timeout, run.read_memory_mb)
+    seconds, memory_mb = read_budget([source, target])
+    timeout = seconds if run.read_timeout is None else run.read_timeout
+    memory_mb = memory_mb if run.read_memory_mb is None else run.read_memory_mb
+    log.debug("reading with a budget of %g s and %d MiB of address space", timeout, memory_mb)
+    return _read_isolated(kwargs, timeout, memory_mb)
 
 
 def _read_isolated(kwargs: dict, timeout: float, memory_mb: int | None):

@@ -149,6 +149,27 @@ def convert_frame(points: np.ndarray, from_up: str, from_mpu: float, to_up: str,
     return out, "; ".join(notes)
 
 
+def _world_transform(prim: Usd.Prim, tc: Usd.TimeCode) -> tuple[np.ndarray, str]:
+    """The prim's local-to-world transform (4x4, points as rows: p' = p M) at ``tc``. At the
+    default time, a transform that only has time samples (an animated parent) has no value, so
+    it is read at its first time sample instead, and the text says so."""
+    xf = UsdGeom.Xformable(prim)
+    varying = []
+    p = prim
+    while p and not p.IsPseudoRoot():
+        if p.IsA(UsdGeom.Xformable):
+            able = UsdGeom.Xformable(p)
+            for op in able.GetOrderedXformOps():
+                if op.GetNumTimeSamples() and op.GetAttr().Get(Usd.TimeCode.Default()) is None:
+                    varying += list(op.GetTimeSamples())
+        p = p.GetParent()
+    if tc.IsDefault() and varying:
+        first = min(varying)
+        return np.array(xf.ComputeLocalToWorldTransform(Usd.TimeCode(first)), dtype=np.float64), f"{first:g} (first time sample)"
+    when = "default" if tc.IsDefault() else f"{tc.GetValue():g}"
+    return np.array(xf.ComputeLocalToWorldTransform(tc), dtype=np.float64), when
+
+
 def read_mesh(
     stage: Usd.Stage,
     path: str,
@@ -188,6 +209,20 @@ def read_mesh(
     if len(indices) and (indices.min() < 0 or indices.max() >= len(points)):
         raise InputError(f"mesh {where} has faceVertexIndices outside [0, {len(points)}); fix the mesh.")
     uv = _read_uv(prim, uv_primvar, tc, indices, len(points), where)
+    matrix, transform_time = _world_transform(prim, tc)
+    transform: tuple = ()
+    orientation = str(mesh.GetOrientationAttr().Get() or "rightHanded")
+    if not np.allclose(matrix, np.eye(4), rtol=0.0, atol=1e-12):
+        if not np.all(np.isfinite(matrix)) or abs(np.linalg.det(matrix[:3, :3])) < 1e-30:
+            raise InputError(f"mesh {where} has a transform that is not invertible (scale 0, or not finite) at "
+                             f"{transform_time}; fix its xformOps.")
+        points = points @ matrix[:3, :3] + matrix[3, :3]
+        transform = tuple(tuple(float(v) for v in row) for row in matrix)
+        if np.linalg.det(matrix[:3, :3]) < 0:  # a mirroring transform turns the faces inside out
+            orientation = "leftHanded" if orientation == "rightHanded" else "rightHanded"
+            if notes is not None:
+                notes.append(f"mesh {where} is mirrored by its transform: its points are baked into world space "
+                             f"with orientation {orientation}, so its faces still face out")
     material = read_material_inputs(prim, where, role, scratch, notes)
     if texture_override:
         texture = TextureRef(resolved=texture_override, authored=texture_override, origin=f"--{role}-texture",
@@ -209,7 +244,7 @@ def read_mesh(
         points=points,
         face_counts=counts,
         face_indices=indices,
-        orientation=str(mesh.GetOrientationAttr().Get() or "rightHanded"),
+        orientation=orientation,
         subdivision_scheme=str(mesh.GetSubdivisionSchemeAttr().Get() or "catmullClark"),
         uv=uv,
         texture=texture,
@@ -217,5 +252,7 @@ def read_mesh(
         meters_per_unit=meters_per_unit,
         time=time_text,
         material=material,
+        transform=transform,
+        transform_time=transform_time,
     )
 

@@ -159,7 +159,8 @@ def job_record(output: str, digest_attr: str, inputs_attr: str) -> tuple[str, li
     for prim in stage.Traverse():
         attr = prim.GetAttribute(digest_attr)
         if attr and attr.Get():
-            files = prim.GetAttribute(inputs_attr).Get() or []
-            return str(attr.Get()), [os.path.normpath(os.path.join(base, f)) for f in files]
+            files = prim.GetAttribute(inputs_attr).Get() or []  # asset[] (0.5), string[] (0.4)
+            paths = [getattr(f, "path", f) for f in files]
+            return str(attr.Get()), [os.path.normpath(os.path.join(base, p)) for p in paths]
     return None
 

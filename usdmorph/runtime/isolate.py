@@ -31,6 +31,17 @@ from ..errors import (
 
 DEFAULT_TIMEOUT_S = 120.0
 
+#: The reader's budget grows with what it reads (``read_budget``): a floor that the USD library
+#: and numpy need to start and to read a small mesh (measured: 1.3 GiB of address space for the
+#: box sample, 1.7 GiB for a 1M-triangle .usdc of 9.6 MiB, 2 GiB for its 56 MiB .usda), plus so
+#: much per MiB of the layers, never more than the defaults. A few-KB file that makes the reader
+#: loop or nest without end is then stopped within about 10 s and 2 GiB instead of 120 s and
+#: half the machine (faults.md C2, C6).
+READ_FLOOR_MB = 2048
+READ_MB_PER_MB = 24
+READ_FLOOR_S = 10.0
+READ_S_PER_MB = 2.0
+
 
 def default_memory_mb() -> int:
     """Half the machine's memory, between 2 GiB and 16 GiB (pxr alone maps about 1.2 GiB)."""
@@ -39,6 +50,22 @@ def default_memory_mb() -> int:
     except (ValueError, OSError):
         total = 8192
     return int(max(2048, min(16384, total // 2)))
+
+
+def read_budget(paths) -> tuple[float, int]:
+    """(seconds, MiB of address space) the reader child may take for the layers ``paths``:
+    ``READ_FLOOR_S`` + ``READ_S_PER_MB`` a MiB, at most ``DEFAULT_TIMEOUT_S``; ``READ_FLOOR_MB`` +
+    ``READ_MB_PER_MB`` a MiB, at most ``default_memory_mb()``. Files that are not there count 0
+    (the reader says so)."""
+    size_mb = 0.0
+    for p in set(map(os.path.realpath, paths)):
+        try:
+            size_mb += os.path.getsize(p) / 2**20
+        except OSError:
+            pass
+    seconds = min(DEFAULT_TIMEOUT_S, READ_FLOOR_S + READ_S_PER_MB * size_mb)
+    memory = min(default_memory_mb(), int(READ_FLOOR_MB + READ_MB_PER_MB * size_mb))
+    return round(seconds, 1), memory
 
 
 def child_main() -> None:
@@ -64,7 +91,8 @@ def child_main() -> None:
         message = ("memory", "")
     except BaseException as exc:  # noqa: BLE001 - report, the parent decides
         text = safe_text(exc)
-        if "bad_alloc" in text or "out of memory" in text.lower():
+        low = text.lower()
+        if "bad_alloc" in text or "out of memory" in low or "failed to map segment" in low or "cannot allocate memory" in low:
             message = ("memory", text)
         else:
             message = ("bug", f"{type(exc).__name__}: {text}\n{traceback.format_exc()}")
@@ -105,8 +133,11 @@ def run_isolated(module: str, func: str, kwargs: dict, *, what: str, path: str,
     here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     code = f"import sys; sys.path.insert(0, {here!r}); from usdmorph.runtime.isolate import child_main; child_main()"
     try:
+        # one BLAS thread: the child does no linear algebra, and each of OpenBLAS's threads maps
+        # buffers that count against the address-space cap
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
         proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                stderr=subprocess.DEVNULL, close_fds=True)
+                                stderr=subprocess.DEVNULL, close_fds=True, env=env)
         try:
             out, _ = proc.communicate(job, timeout=timeout)
         except subprocess.TimeoutExpired:

@@ -5,7 +5,7 @@ Layout of one output ``morph/cat.usdc``::
 
     morph/cat.usdc                        the stage
     morph/cat_textures/<set>/*.exr        its EXRs; <set> is a digest of their bytes
-    morph/cat.usdc.lock                   only while a run writes it
+    morph/.cat.usdc.lock                  only while a run writes it (hidden, like the staging folder)
 
 Commit protocol, under the output's lock:
 1. everything is written into ``morph/.cat.usdc.staging-XXXX/`` (same filesystem) and fsynced;
@@ -91,6 +91,38 @@ def check_output(output: str, inputs: list[str], force: bool) -> None:
                 raise OutputError(f"output {quote_path(path)} exists; pass --force to replace it.")
 
 
+def _writable_folder(path: str) -> str | None:
+    """Why a file cannot be created at ``path`` (its folder missing, not a folder, read-only),
+    or None when it can."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        return f"its folder {quote_path(folder)} does not exist"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return f"its folder {quote_path(folder)} is not writable"
+    if os.path.isdir(path):
+        return "it is a folder"
+    return None
+
+
+def check_side_outputs(report: str | None, debug_images: str | None) -> None:
+    """Refuse, before anything is written, a ``--report`` file or ``--debug-images`` folder that
+    cannot be created: a run must not commit its output and then fail on them."""
+    if report:
+        problem = _writable_folder(report)
+        if problem:
+            raise OutputError(f"cannot write the report {quote_path(report)}: {problem}; choose another --report path.")
+    if debug_images:
+        folder = os.path.abspath(debug_images)
+        if os.path.exists(folder) and not os.path.isdir(folder):
+            raise OutputError(f"--debug-images {quote_path(debug_images)} is a file, not a folder; choose a folder.")
+        existing = folder
+        while not os.path.isdir(existing):
+            existing = os.path.dirname(existing)
+        if not os.access(existing, os.W_OK | os.X_OK):
+            raise OutputError(f"cannot create the pictures in {quote_path(debug_images)}: {quote_path(existing)} is not "
+                              "writable; choose another --debug-images folder.")
+
+
 def check_free_space(output: str, needed_bytes: int) -> None:
     """Refuse to start when the output's filesystem cannot hold ``needed_bytes`` more."""
     folder = os.path.dirname(os.path.abspath(output))
@@ -137,15 +169,19 @@ def signals_deferred():
 
 
 class OutputLock:
-    """An exclusive lock on one output, held by ``flock`` on ``<output>.lock``.
+    """An exclusive lock on one output, held by ``flock`` on ``.<output name>.lock`` beside it.
 
     The kernel drops a killed holder's flock, so a SIGKILLed run never leaves the output stuck;
-    the lock file itself is removed on release (a stale one is reused by the next run).
+    the lock file itself is removed on release, on every exit path (a stale one, left by a
+    SIGKILL, is hidden like the staging folder and reused by the next run). The holder's pid and
+    host written into it are for messages only: a full disk does not stop the lock from working.
     flock is advisory and may not work across NFS clients: run one writer per output there.
     """
 
     def __init__(self, output: str, wait: float = 0.0):
-        self.path = os.path.abspath(output) + ".lock"
+        folder, name = os.path.split(os.path.abspath(output))
+        self.path = os.path.join(folder, f".{name}.lock")
+        self.output = os.path.abspath(output)
         self.wait = wait
         self.fd: int | None = None
 
@@ -170,7 +206,7 @@ class OutputLock:
             except BlockingIOError:
                 os.close(fd)
                 if time.monotonic() >= deadline:
-                    raise LockedError(f"another usdmorph{self._holder()} is writing {quote_path(self.path[:-5])}; "
+                    raise LockedError(f"another usdmorph{self._holder()} is writing {quote_path(self.output)}; "
                                       "try again when it is done, or pass --wait-lock SECONDS.") from None
                 time.sleep(0.1)
                 continue
@@ -182,8 +218,9 @@ class OutputLock:
             if not same:
                 os.close(fd)
                 continue
-            os.ftruncate(fd, 0)
-            os.write(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "since": time.time()}).encode())
+            with contextlib.suppress(OSError):  # who holds it, for messages; a full disk loses only that
+                os.ftruncate(fd, 0)
+                os.write(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "since": time.time()}).encode())
             self.fd = fd
             return self
 

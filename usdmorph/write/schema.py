@@ -59,4 +59,6 @@ def apply_texture_morph_api(prim: Usd.Prim, values: dict[str, object]) -> None:
         attr = prim.CreateAttribute(name, types[name], custom=False)
         if types[name] == Sdf.ValueTypeNames.Asset and isinstance(value, str):
             value = Sdf.AssetPath(value)
+        elif types[name] == Sdf.ValueTypeNames.AssetArray:
+            value = Sdf.AssetPathArray([Sdf.AssetPath(v) for v in value])
         attr.Set(value)

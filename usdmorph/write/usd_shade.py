@@ -160,6 +160,9 @@ def _key_texture(stage, path: Sdf.Path, keys, reader_out) -> UsdShade.Shader:
     raw and clamped, at the shared st."""
     tex = _shader(stage, path, "UsdUVTexture")
     file_input = tex.CreateInput("file", Sdf.ValueTypeNames.Asset)
+    # the default is the source end: clients that read material inputs at the default time
+    # (Blender's importer) find a file there instead of none
+    file_input.Set(Sdf.AssetPath(keys[0][2]))
     for time, _weight, asset in keys:
         file_input.Set(Sdf.AssetPath(asset), Usd.TimeCode(time))
     tex.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set("raw")
@@ -170,7 +173,8 @@ def _key_texture(stage, path: Sdf.Path, keys, reader_out) -> UsdShade.Shader:
 
 
 def _weight(attr: Usd.Attribute, plan: ShadingPlan) -> None:
-    """The morph's weight: 0 at START, 1 at END, linear between."""
+    """The morph's weight: 0 at START, 1 at END, linear between; 0 (the source) by default."""
+    attr.Set(0.0)
     attr.Set(0.0, Usd.TimeCode(plan.start))
     attr.Set(1.0, Usd.TimeCode(plan.end))
 
@@ -216,8 +220,11 @@ def _preview_input(stage, material_path, preview, reader_out, inp: InputShading,
     vtype = _PREVIEW_TYPES.get(inp.name, _TYPES[inp.mx_type])
     target = preview.CreateInput(inp.name, vtype)
     if not inp.fallback_keys:
-        target.Set(_value(inp, 0), Usd.TimeCode(plan.start))
-        target.Set(_value(inp, 1), Usd.TimeCode(plan.end))
+        start, end = _value(inp, 0), _value(inp, 1)
+        target.Set(start)  # the default (the source end), or the one value when nothing changes
+        if end != start:
+            target.Set(start, Usd.TimeCode(plan.start))
+            target.Set(end, Usd.TimeCode(plan.end))
         return
     tex = _key_texture(stage, material_path.AppendChild(f"preview_{inp.name}"), inp.fallback_keys, reader_out)
     if inp.mx_type == "float":

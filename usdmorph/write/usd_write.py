@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdUtils, Vt
 
@@ -88,6 +90,10 @@ def verify_stage(path: str, expect_samples: int = 2) -> None:
     if len(meshes) != 1 or UsdGeom.Mesh(meshes[0]).GetPointsAttr().GetNumTimeSamples() != expect_samples:
         raise WriteError(f"written stage {quote_path(path)} is incomplete on read-back; check the disk.")
     _layers, _assets, unresolved = UsdUtils.ComputeAllDependencies(path)
+    # the stage's own textures sit beside it in staging as they will beside the output; the
+    # provenance's asset paths (the inputs) are relative to the output's folder, not staging's
+    here = os.path.dirname(os.path.abspath(path)) + os.sep
+    unresolved = [u for u in unresolved if os.path.abspath(u).startswith(here)]
     if unresolved:
         raise WriteError(f"written stage {quote_path(path)} names files that are not there ({', '.join(unresolved[:3])}); "
                          "check the disk.")
