@@ -40,6 +40,8 @@ EXR_COMPRESSIONS = ("zip", "zips", "piz", "dwaa", "dwab", "zstd", "rle", "none")
 #: working colour spaces of the warped EXRs (``read/image_read.py`` converts into them)
 WORKING_SPACES = ("lin_rec709", "acescg", "lin_displayp3")
 COLORSPACES = ("auto", "sRGB", "raw")
+#: the points' path over time (``shape/path.py``)
+INTERPOLATIONS = ("linear", "arap")
 LOG_LEVELS = ("debug", "info", "warning", "error")
 
 
@@ -67,6 +69,9 @@ class Spec:
     cli_default: Any = None  # what argparse hands over when the flag is absent (frames: "1:48")
     switches: tuple[tuple[str, Any, str], ...] = ()  # (flag, value, help) for cli="switch"
     digest: bool = False  # shapes the result: hashed into the job digest
+    #: hashed only when this holds of the run's options (an option that cannot change this
+    #: result is left out, so adding one does not make every earlier output look stale)
+    digest_if: Callable[[Any], bool] | None = None
     per_row: bool = True  # a batch manifest row may set it
     path: bool = False  # a path: a manifest makes it absolute against its folder
     required: bool = False
@@ -255,6 +260,17 @@ class AnimationOptions:
                                 help="pre-blended keys for the UsdPreviewSurface fallback (default 5)")
     material_interface: bool = option(False, cli="flag", digest=True,
                                       help="put the time-sampled mix weight on a Material input")
+    interpolation: str = option("linear", choices=INTERPOLATIONS, digest=True,
+                                digest_if=lambda o: o.animation.interpolation != "linear",
+                                help="the points' path: linear (two samples, as every DCC's blend shapes; what "
+                                "turns shrinks on the way) or arap (each face's rotation and stretch interpolated, "
+                                "a sample a frame; rigid turns stay rigid) (default: linear)")
+    path_tolerance: float = option(1e-4, metavar="F", digest=True, check=lambda v: 0.0 <= v <= 0.1,
+                                   digest_if=lambda o: o.animation.interpolation != "linear",
+                                   problem="{flag} {value} must lie in [0, 0.1] (a share of the bounding-box diagonal).",
+                                   help="with --interpolation arap: drop a frame's sample where USD's linear "
+                                   "interpolation between the kept ones stays within F of the diagonal (default "
+                                   "1e-4; 0 keeps every frame)")
 
 
 @dataclass(frozen=True)
@@ -315,7 +331,8 @@ def _udim_out_needs_arap(o: MorphOptions) -> str | None:
 #: single options by name, checks across options as functions
 MORPH_CHECKS = ("uv_blend", "uv_method", "filter", "working_space", "compression", "fps", "fallback_keys", "padding",
                 "udim_tiles", _udim_tiles_need_udim_out, _udim_out_needs_arap, "texture_size", "read_timeout",
-                "read_memory_mb", "wait_lock", "threads", "source_colorspace", "target_colorspace")
+                "read_memory_mb", "wait_lock", "threads", "source_colorspace", "target_colorspace", "interpolation",
+                "path_tolerance")
 
 
 @dataclass(frozen=True)
@@ -368,7 +385,8 @@ class MorphOptions:
     def digest_fields(self) -> dict[str, Any]:
         """The options that shape the result, in the canonical form the job digest hashes
         (frames as a list of two floats)."""
-        out = {o.name: self.get(o.name) for o in MORPH_OPTIONS if o.spec.digest}
+        out = {o.name: self.get(o.name) for o in MORPH_OPTIONS
+               if o.spec.digest and (o.spec.digest_if is None or o.spec.digest_if(self))}
         out["frames"] = [float(v) for v in out["frames"]]
         return out
 

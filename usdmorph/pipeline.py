@@ -23,12 +23,13 @@ from .material.inputs import Channel, morph_channels
 from .material.keys import TextureSet, texture_set
 from .mesh import triangulate
 from .model import Image, MeshData, SharedUV, Triangulation
-from .options import MorphOptions, RunOptions, SharedUVOptions, TextureOptions
+from .options import AnimationOptions, MorphOptions, RunOptions, SharedUVOptions, TextureOptions
 from .read import image_read
 from .read.inputs import read_meshes
 from .read.textures import atlas_side, read_colour
 from .runtime import progress
 from .runtime.isolate import DEFAULT_TIMEOUT_S, run_isolated
+from .shape.path import arap_samples, face_deformation, is_closed, path_figures, thin_samples
 from .udim import tiles_used, udim_layout
 from .uv.packing import default_padding
 from .uv.shared_map import build_shared_map
@@ -88,6 +89,22 @@ class Shared:
     used: tuple  # UDIM tiles written; () for one atlas
     grid: tuple  # (columns, rows) of the tiles' mosaic; (1, 1) for one atlas
     coverage: Coverage | None = None
+
+
+@dataclass(frozen=True)
+class Shape:
+    """The points' path: () for the two linear samples, else (time, points) at every kept frame."""
+
+    samples: tuple = ()
+    figures: dict = field(default_factory=dict)  # the path's figures for the report
+
+
+@dataclass(frozen=True)
+class Run:
+    """Where the run keeps its scratch files and its step timings."""
+
+    scratch: str
+    timer: progress.StepTimer
 
 
 @dataclass(frozen=True)
@@ -161,7 +178,8 @@ def _run(source: str, target: str, output: str, o: MorphOptions, scratch: str) -
                     f"{shared.grid[1] * shared.size}"):
         shared = rasterize_shared(inputs, shared, o.shared_uv)
     warped = warp_textures(inputs, decoded, shared, o.textures, timer)
-    textures, job_digest = write_output(output, inputs, decoded, shared, warped, o, scratch, timer)
+    shape = shape_path(inputs, o.animation, timer)
+    textures, job_digest = write_output(output, inputs, decoded, shared, warped, shape, o, Run(scratch, timer))
     written = [os.path.join(os.path.dirname(os.path.abspath(output)), textures.folder[2:], n) for n in textures.files()]
     if o.run.debug_images:
         with timer.step("debug_images", f"writing pictures to {o.run.debug_images}"):
@@ -171,7 +189,7 @@ def _run(source: str, target: str, output: str, o: MorphOptions, scratch: str) -
             write_debug_images(o.run.debug_images, src, tgt, decoded.source, decoded.target, shared.uv, inputs.tris,
                                warped.colour, extra=warped.extra, grids=grids)
     result = reporting.morph_report(output, inputs, decoded, shared, warped, textures, o, written)
-    result.update(timings_s=timer.times, job_digest=job_digest)
+    result.update(timings_s=timer.times, job_digest=job_digest, path=shape.figures)
     if o.run.report:
         _write_report(o.run.report, result)
     return MorphResult(output=output, textures=written, report=result, shared_uv=shared.uv)
@@ -266,11 +284,35 @@ def _warp_inputs(inputs: Inputs, decoded: Decoded, shared: Shared, o: TextureOpt
     return extra
 
 
-def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, warped: Warped,
-                 o: MorphOptions, scratch: str, timer) -> tuple[TextureSet, str]:
+def shape_path(inputs: Inputs, o: AnimationOptions, timer) -> Shape:
+    """The points at every frame on the rotation-aware path (``--interpolation arap``), thinned
+    to the samples USD's linear interpolation cannot stand in for; linear: two samples."""
+    src, tgt = inputs.source, inputs.target
+    if o.interpolation == "linear":
+        return Shape(figures={"interpolation": "linear", "samples": 2})
+    start, end = o.frames
+    with timer.step("shape_path", f"interpolating the shape as rigidly as possible over frames {start:g}-{end:g}"):
+        tris = src.face_indices[inputs.tris.corners]
+        samples = arap_samples(src.points, tgt.points, tris, start, end)
+        both = np.concatenate([src.points, tgt.points])
+        diagonal = float(np.linalg.norm(both.max(axis=0) - both.min(axis=0))) if len(both) else 0.0
+        kept = thin_samples(samples, o.path_tolerance * diagonal)
+        figures = path_figures(kept, tris, is_closed(tris))
+        inverted = np.nonzero(face_deformation(src.points, tgt.points, tris).inverted)[0]
+    faces = sorted({int(f) for f in inputs.tris.face[inverted]})
+    if faces:
+        log.warning("the target turns %d faces of the source inside out (faces %s%s): the path passes through them "
+                    "flat", len(faces), ", ".join(map(str, faces[:10])), " ..." if len(faces) > 10 else "")
+    figures.update(interpolation="arap", samples=len(kept), frames_in_range=len(samples),
+                   tolerance=o.path_tolerance, target_inverted_faces={"count": len(faces), "faces": faces[:100]})
+    return Shape(samples=tuple(kept), figures=figures)
+
+
+def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, warped: Warped, shape: Shape,
+                 o: MorphOptions, run: Run) -> tuple[TextureSet, str]:
     """Name the textures, stage them and the stage, verify them in a fresh process, commit in
     one rename. Returns the texture set (with its folder) and the job digest on the stage."""
-    src = inputs.source
+    src, timer = inputs.source, run.timer
     textures = texture_set(*o.animation.frames, o.animation.fallback_keys,
                            [ch.name for ch in warped.extra if ch.textured], shared.used, decoded.layout, decoded.opacity)
     files = textures.files()
@@ -283,8 +325,8 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
             sources = {"source": decoded.source.path, "target": decoded.target.path}
             write_textures(staging, textures, warped.colour, sources, warped.extra, shared.grid, shared.size, exr)
             textures = replace(textures, folder=staging.seal_textures())
-            plan = stage_plan(output, src, inputs.target, shared.uv, textures, o, warped.extra)
-            read = digest.files_read(src, inputs.target, scratch)
+            plan = stage_plan(output, src, inputs.target, shared.uv, textures, o, warped.extra, shape.samples)
+            read = digest.files_read(src, inputs.target, run.scratch)
             job_digest = digest.job_digest(read, o)
             out_dir = os.path.dirname(os.path.abspath(output))
             plan.provenance[digest.DIGEST_ATTR] = job_digest
@@ -292,7 +334,8 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
             write_stage(staging.stage_path, plan)
         with timer.step("verify", "verifying the written files in a fresh process"):
             staged = [os.path.join(staging.texture_dir, n) for n in files]
-            check = dict(stage_path=staging.stage_path, textures=staged, size=(shared.size, shared.size))
+            check = dict(stage_path=staging.stage_path, textures=staged, size=(shared.size, shared.size),
+                         samples=len(plan.samples()))
             if o.run.isolate:
                 run_isolated("usdmorph.write.verify", "verify_staged", check, what="verifying", path=output,
                              timeout=o.run.read_timeout or DEFAULT_TIMEOUT_S)

@@ -342,3 +342,47 @@ def test_provenance_paths_follow_the_stage_when_it_is_flattened_or_packaged(tmp_
     for name in names:
         resolved = mesh.GetAttribute(name).Get().resolvedPath
         assert resolved.startswith(str(package)) and "[" in resolved, (name, resolved)  # inside the package
+
+
+def test_an_arap_path_is_written_as_samples_usd_interpolates_within_the_tolerance(tmp_path):
+    """--interpolation arap: a sample at every frame USD's linear interpolation cannot stand
+    in for (judged through USD's own interpolation at every integer frame), an extent at each,
+    the ends exact; the stage still validates."""
+    import sys
+
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "helpers"))
+    from builders import write_mesh_layer, write_texture
+    from pxr import UsdGeom
+    from shapes import bar, twist
+    from stage_checks import shader_default_errors, validation_errors
+
+    import usdmorph
+    from usdmorph.shape.path import arap_samples
+
+    points, tris = bar(n_long=8, n_side=2)
+    target = twist(points, 180.0)
+    tex = write_texture(str(tmp_path / "t.png"), np.full((8, 8, 3), 0.5, np.float32))
+    grid = int(np.ceil(np.sqrt(len(tris))))  # each triangle its own cell of the map: no seams to match
+    cell = np.stack([np.arange(len(tris)) % grid, np.arange(len(tris)) // grid], 1)[:, None, :]
+    uv = ((cell + np.array([[0.1, 0.1], [0.9, 0.1], [0.1, 0.9]])[None]) / grid).reshape(-1, 2)
+    counts = np.full(len(tris), 3)
+    s, t = (write_mesh_layer(str(tmp_path / f"{n}.usda"), p, counts, tris.ravel(), uv, np.arange(len(uv)), "faceVarying",
+                             tex, root=n.upper()) for n, p in (("s", points), ("t", target)))
+    out = tmp_path / "m.usda"
+    r = usdmorph.morph(s, t, str(out), interpolation="arap", path_tolerance=1e-2, frames="1:24", texture_size=32)
+    stage = Usd.Stage.Open(str(out))
+    mesh = UsdGeom.Mesh(next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)))
+    attr = mesh.GetPointsAttr()
+    kept = attr.GetTimeSamples()
+    assert 2 < len(kept) < 24 and kept[0] == 1 and kept[-1] == 24 and r.report["path"]["samples"] == len(kept)
+    assert list(mesh.GetExtentAttr().GetTimeSamples()) == list(kept)
+    diagonal = np.linalg.norm(np.ptp(np.concatenate([points, target]), axis=0))
+    assert np.abs(np.asarray(attr.Get(1)) - points).max() <= 1e-5 * diagonal
+    assert np.abs(np.asarray(attr.Get(24)) - target).max() <= 1e-5 * diagonal
+    full = dict(arap_samples(points, target, tris, 1.0, 24.0))
+    for f in range(1, 25):
+        got = np.asarray(attr.Get(Usd.TimeCode(f)), dtype=np.float64)
+        assert np.linalg.norm(got - full[float(f)], axis=1).max() <= 1e-2 * diagonal + 1e-6, f
+    assert validation_errors(stage) == [] and shader_default_errors(stage) == []
+    linear = usdmorph.morph(s, t, str(tmp_path / "l.usda"), frames="1:24", texture_size=32)
+    assert linear.report["path"] == {"interpolation": "linear", "samples": 2}

@@ -75,6 +75,13 @@ class StagePlan:
     meters_per_unit: float
     shading: ShadingPlan
     provenance: dict[str, object]
+    #: (time, (n, 3) points) at every kept frame of a non-linear path; () for the two samples
+    #: source at START and target at END
+    point_samples: tuple = ()
+
+    def samples(self) -> tuple:
+        """(time, points) of every points sample the stage holds."""
+        return self.point_samples or ((self.start, self.source_points), (self.end, self.target_points))
 
 
 def rel(path: str, start_dir: str) -> str:
@@ -91,7 +98,7 @@ def rel_name(texture, start_dir: str) -> str:
     return rel(texture.resolved, start_dir)
 
 
-def stage_plan(output: str, src, tgt, shared, textures: TextureSet, options, extra=()) -> StagePlan:
+def stage_plan(output: str, src, tgt, shared, textures: TextureSet, options, extra=(), path=()) -> StagePlan:
     """Everything the output stage holds. ``src`` and ``tgt``: the meshes (``model.MeshData``,
     the target already in the source's frame); ``shared``: the shared map (``model.SharedUV``);
     ``options``: the morph's ``MorphOptions``; ``extra``: the other morphed inputs."""
@@ -134,6 +141,7 @@ def stage_plan(output: str, src, tgt, shared, textures: TextureSet, options, ext
         st_values=shared.values, st_indices=shared.corner_index if indexed else None,
         st_interpolation=shared.interpolation, start=start, end=end, fps=anim.fps,
         up_axis=src.up_axis, meters_per_unit=src.meters_per_unit, shading=shading, provenance=provenance,
+        point_samples=tuple(path),
     )
 
 

@@ -37,8 +37,9 @@ def author_stage(stage: Usd.Stage, plan: StagePlan) -> Usd.Prim:
     mesh.CreateSubdivisionSchemeAttr(plan.subdivision_scheme)
     points = mesh.CreatePointsAttr()
     extent = mesh.CreateExtentAttr()
-    # two samples: USD's linear interpolation gives (1-w) V0 + w V1 in between (thesis eq. 3.12)
-    for time, pts in ((plan.start, plan.source_points), (plan.end, plan.target_points)):
+    # linear: two samples, USD's interpolation gives (1-w) V0 + w V1 in between (thesis eq. 3.12);
+    # a rotation-aware path: a sample at every kept frame, linear between them
+    for time, pts in plan.samples():
         points.Set(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pts, dtype=np.float32)), Usd.TimeCode(time))
         extent.Set(_extent(pts.astype(np.float32)), Usd.TimeCode(time))
 

@@ -6,9 +6,10 @@ from . import image_write
 from .usd_write import verify_stage
 
 
-def verify_staged(stage_path: str, textures: list[str], size: tuple[int, int]) -> None:
-    """The staged stage opens, holds the morph mesh, resolves every asset it names, and every
-    EXR decodes whole at ``size``; raises ``WriteError`` otherwise."""
-    verify_stage(stage_path)
+def verify_staged(stage_path: str, textures: list[str], size: tuple[int, int], samples: int = 2) -> None:
+    """The staged stage opens, holds the morph mesh with ``samples`` points samples, resolves
+    every asset it names, and every EXR decodes whole at ``size``; raises ``WriteError``
+    otherwise."""
+    verify_stage(stage_path, samples)
     for path in textures:
         image_write.verify_exr(path, size)

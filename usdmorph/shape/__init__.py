@@ -1,0 +1,1 @@
+"""The shape over time: the path of the points between the two ends (``path.py``)."""
