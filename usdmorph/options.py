@@ -295,12 +295,12 @@ class RunOptions:
     read_timeout: float | None = option(None, metavar="S", check=_positive,
                                         problem="{flag} {value} must be a positive number of seconds.",
                                         help="seconds the child process that reads the USD inputs may take (default: "
-                                        "10 + 2 per MiB of the two layers, at most %g)" % DEFAULT_TIMEOUT_S)
+                                        "10 + 2 per MiB of the two layers and the USD files beside them, which they may reference, at most %g)" % DEFAULT_TIMEOUT_S)
     read_memory_mb: int | None = option(None, metavar="MB", check=lambda v: v >= 256,
                                         problem="{flag} {value} is too small; the USD library alone needs about "
                                         "1,200 MiB.",
                                         help="address-space cap of that child process (default: 2048 + 24 per MiB of "
-                                        "the two layers, at most half the machine's memory, 2-16 GiB)")
+                                        "the same files, at most half the machine's memory, 2-16 GiB)")
     threads: int = option(0, check=lambda v: v >= 0, problem="{flag} {value} must be 0 (all cores) or more.",
                           help="cap the threads of OpenImageIO, OpenEXR and the compiled kernels (default: all cores)")
     isolate: bool = option(True, cli=None, per_row=False,

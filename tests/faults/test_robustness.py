@@ -235,6 +235,13 @@ def test_the_readers_budget_follows_the_size_of_the_layers(tmp_path):
     seconds, memory = read_budget([str(small), str(big)])
     assert seconds == min(DEFAULT_TIMEOUT_S, 10.0 + 100.0) and memory == min(default_memory_mb(), 2048 + 1200)
     assert read_budget([str(tmp_path / "missing.usda")]) == (10.0, min(2048, default_memory_mb()))
+    # a small root layer whose payloads sit beside it, or below: they count
+    root = tmp_path / "asset" / "root.usda"
+    (tmp_path / "asset" / "payloads").mkdir(parents=True)
+    root.write_bytes(b"#usda 1.0\n")
+    with open(tmp_path / "asset" / "payloads" / "geo.usdc", "wb") as f:
+        f.truncate(10 * 2**20)
+    assert read_budget([str(root)]) == (min(DEFAULT_TIMEOUT_S, 30.0), min(default_memory_mb(), 2048 + 240))
 
 
 def test_a_few_kb_that_nest_without_end_are_refused_on_the_default_budget(tmp_path, capsys):

@@ -52,13 +52,40 @@ def default_memory_mb() -> int:
     return int(max(2048, min(16384, total // 2)))
 
 
+#: USD files beside an input layer (its folder and the folders below it, so many at most) count
+#: towards its budget: the references, payloads and sublayers it may compose, which cannot be
+#: listed without parsing it in this process (faults.md R1)
+NEIGHBOUR_FILES = 2000
+USD_SUFFIXES = (".usd", ".usda", ".usdc", ".usdz")
+
+
+def _layers_near(path: str) -> set[str]:
+    """The layer and the USD files in its folder and below (at most ``NEIGHBOUR_FILES``)."""
+    out = {os.path.realpath(path)}
+    folder = os.path.dirname(os.path.abspath(path))
+    seen = 0
+    for root, dirs, files in os.walk(folder):
+        dirs[:] = [d for d in dirs if not d.startswith(".")]  # not our own staging folders
+        for name in files:
+            seen += 1
+            if seen > NEIGHBOUR_FILES:
+                return out
+            if name.lower().endswith(USD_SUFFIXES):
+                out.add(os.path.realpath(os.path.join(root, name)))
+    return out
+
+
 def read_budget(paths) -> tuple[float, int]:
     """(seconds, MiB of address space) the reader child may take for the layers ``paths``:
     ``READ_FLOOR_S`` + ``READ_S_PER_MB`` a MiB, at most ``DEFAULT_TIMEOUT_S``; ``READ_FLOOR_MB`` +
-    ``READ_MB_PER_MB`` a MiB, at most ``default_memory_mb()``. Files that are not there count 0
-    (the reader says so)."""
+    ``READ_MB_PER_MB`` a MiB, at most ``default_memory_mb()``. The MiB are those of the layers
+    and of the USD files beside them (``_layers_near``: what they may reference); files that are
+    not there count 0 (the reader says so)."""
+    files: set[str] = set()
+    for p in paths:
+        files |= _layers_near(p) if os.path.isfile(p) else set()
     size_mb = 0.0
-    for p in set(map(os.path.realpath, paths)):
+    for p in files:
         try:
             size_mb += os.path.getsize(p) / 2**20
         except OSError:
