@@ -29,11 +29,14 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 def stage_points(path: str) -> dict:
     """The morph mesh's world-space points at its first, middle and last frame, and its name."""
-    from pxr import Usd, UsdGeom
+    from pxr import Gf, Usd, UsdGeom, UsdSkel
 
     stage = Usd.Stage.Open(path)
     mesh = next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))
     start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
+    root = stage.GetDefaultPrim()
+    if root and root.IsA(UsdSkel.Root):  # the blend-shape encoding: UsdSkel's own evaluation (in memory)
+        UsdSkel.BakeSkinning(UsdSkel.Root(root), Gf.Interval(start, end))
     frames = [start, round(0.5 * (start + end)), end]
     out = {"prim": str(mesh.GetPath()), "name": mesh.GetName(), "frames": frames, "points": {}}
     for f in frames:

@@ -42,6 +42,8 @@ WORKING_SPACES = ("lin_rec709", "acescg", "lin_displayp3")
 COLORSPACES = ("auto", "sRGB", "raw")
 #: the points' path over time (``shape/path.py``)
 INTERPOLATIONS = ("linear", "arap")
+#: how the path is written (``write/usd_write.py``)
+ENCODINGS = ("points", "blendshape")
 LOG_LEVELS = ("debug", "info", "warning", "error")
 
 
@@ -265,6 +267,11 @@ class AnimationOptions:
                                 help="the points' path: linear (two samples, as every DCC's blend shapes; what "
                                 "turns shrinks on the way) or arap (each face's rotation and stretch interpolated, "
                                 "a sample a frame; rigid turns stay rigid) (default: linear)")
+    encoding: str = option("points", choices=ENCODINGS, digest=True,
+                           digest_if=lambda o: o.animation.encoding != "points",
+                           help="points: time-sampled points (default); blendshape: the mesh under a SkelRoot with "
+                           "UsdSkel blend shapes (one for a linear path; one per kept sample, hat-shaped weights, "
+                           "for arap), what DCCs and game engines read as morph targets")
     path_tolerance: float = option(1e-4, metavar="F", digest=True, check=lambda v: 0.0 <= v <= 0.1,
                                    digest_if=lambda o: o.animation.interpolation != "linear",
                                    problem="{flag} {value} must lie in [0, 0.1] (a share of the bounding-box diagonal).",
@@ -332,7 +339,7 @@ def _udim_out_needs_arap(o: MorphOptions) -> str | None:
 MORPH_CHECKS = ("uv_blend", "uv_method", "filter", "working_space", "compression", "fps", "fallback_keys", "padding",
                 "udim_tiles", _udim_tiles_need_udim_out, _udim_out_needs_arap, "texture_size", "read_timeout",
                 "read_memory_mb", "wait_lock", "threads", "source_colorspace", "target_colorspace", "interpolation",
-                "path_tolerance")
+                "encoding", "path_tolerance")
 
 
 @dataclass(frozen=True)

@@ -335,7 +335,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
         with timer.step("verify", "verifying the written files in a fresh process"):
             staged = [os.path.join(staging.texture_dir, n) for n in files]
             check = dict(stage_path=staging.stage_path, textures=staged, size=(shared.size, shared.size),
-                         samples=len(plan.samples()))
+                         samples=0 if plan.encoding == "blendshape" else len(plan.samples()))
             if o.run.isolate:
                 run_isolated("usdmorph.write.verify", "verify_staged", check, what="verifying", path=output,
                              timeout=o.run.read_timeout or DEFAULT_TIMEOUT_S)

@@ -386,3 +386,48 @@ def test_an_arap_path_is_written_as_samples_usd_interpolates_within_the_toleranc
     assert validation_errors(stage) == [] and shader_default_errors(stage) == []
     linear = usdmorph.morph(s, t, str(tmp_path / "l.usda"), frames="1:24", texture_size=32)
     assert linear.report["path"] == {"interpolation": "linear", "samples": 2}
+
+
+@pytest.mark.parametrize("interpolation", ["linear", "arap"])
+def test_the_blendshape_encoding_plays_the_same_path_in_usdskel(tmp_path, interpolation):
+    """--encoding blendshape: UsdSkel's own evaluation (BakeSkinning, on the stage in memory)
+    gives the points encoding's points at every frame, within 1e-5 of the diagonal, and the
+    stage still validates."""
+    import sys
+
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "helpers"))
+    from builders import write_mesh_layer, write_texture
+    from pxr import Gf, UsdGeom, UsdSkel
+    from shapes import bar, twist
+    from stage_checks import shader_default_errors, validation_errors
+
+    import usdmorph
+
+    points, tris = bar(n_long=8, n_side=2)
+    target = twist(points, 150.0) + [0.5, 0.0, 0.0]
+    tex = write_texture(str(tmp_path / "t.png"), np.full((8, 8, 3), 0.5, np.float32))
+    grid = int(np.ceil(np.sqrt(len(tris))))
+    cell = np.stack([np.arange(len(tris)) % grid, np.arange(len(tris)) // grid], 1)[:, None, :]
+    uv = ((cell + np.array([[0.1, 0.1], [0.9, 0.1], [0.1, 0.9]])[None]) / grid).reshape(-1, 2)
+    counts = np.full(len(tris), 3)
+    s, t = (write_mesh_layer(str(tmp_path / f"{n}.usda"), p, counts, tris.ravel(), uv, np.arange(len(uv)), "faceVarying",
+                             tex, root=n.upper()) for n, p in (("s", points), ("t", target)))
+    common = dict(interpolation=interpolation, frames="1:20", texture_size=32, path_tolerance=1e-3)
+    usdmorph.morph(s, t, str(tmp_path / "p.usda"), encoding="points", **common)
+    r = usdmorph.morph(s, t, str(tmp_path / "b.usda"), encoding="blendshape", **common)
+    assert r.report["path"]["interpolation"] == interpolation
+
+    ref = Usd.Stage.Open(str(tmp_path / "p.usda"))
+    ref_points = UsdGeom.Mesh(next(p for p in ref.Traverse() if p.IsA(UsdGeom.Mesh))).GetPointsAttr()
+    stage = Usd.Stage.Open(str(tmp_path / "b.usda"))
+    assert validation_errors(stage) == [] and shader_default_errors(stage) == []
+    root = stage.GetDefaultPrim()
+    assert root.IsA(UsdSkel.Root)
+    mesh = UsdGeom.Mesh(next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)))
+    assert mesh.GetPointsAttr().GetNumTimeSamples() == 0  # the source's points; the shapes move them
+    assert UsdSkel.BakeSkinning(UsdSkel.Root(root), Gf.Interval(1, 20))
+    diagonal = np.linalg.norm(np.ptp(np.concatenate([points, target]), axis=0))
+    for f in range(1, 21):
+        want = np.asarray(ref_points.Get(Usd.TimeCode(f)), dtype=np.float64)
+        got = np.asarray(mesh.GetPointsAttr().Get(Usd.TimeCode(f)), dtype=np.float64)
+        assert np.abs(got - want).max() <= 1e-5 * diagonal, f

@@ -78,6 +78,7 @@ class StagePlan:
     #: (time, (n, 3) points) at every kept frame of a non-linear path; () for the two samples
     #: source at START and target at END
     point_samples: tuple = ()
+    encoding: str = "points"  # or "blendshape": UsdSkel blend shapes under a SkelRoot
 
     def samples(self) -> tuple:
         """(time, points) of every points sample the stage holds."""
@@ -141,7 +142,7 @@ def stage_plan(output: str, src, tgt, shared, textures: TextureSet, options, ext
         st_values=shared.values, st_indices=shared.corner_index if indexed else None,
         st_interpolation=shared.interpolation, start=start, end=end, fps=anim.fps,
         up_axis=src.up_axis, meters_per_unit=src.meters_per_unit, shading=shading, provenance=provenance,
-        point_samples=tuple(path),
+        point_samples=tuple(path), encoding=anim.encoding,
     )
 
 

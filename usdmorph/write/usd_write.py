@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdUtils, Vt
+from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
 
 from ..errors import WriteError, exception_text, quote_path
 from . import schema
@@ -18,6 +18,53 @@ def _extent(points: np.ndarray) -> Vt.Vec3fArray:
     return Vt.Vec3fArray([Gf.Vec3f(*map(float, lo)), Gf.Vec3f(*map(float, hi))])
 
 
+def _blend_shapes(stage: Usd.Stage, root: Usd.Prim, mesh: UsdGeom.Mesh, plan: StagePlan) -> None:
+    """The path as UsdSkel blend shapes: the mesh holds the source's points; one BlendShape per
+    sample after the first (offsets = that sample - source) with hat-shaped weights, 1 at its
+    time and 0 at its neighbours', authored at every sample's time, so UsdSkel (and clients that
+    drop inbetweens, Blender's importer among them) play the same piecewise-linear path; a
+    linear morph is one shape whose weight goes 0 -> 1. A one-joint skeleton at rest carries the
+    animation, as UsdSkel's binding wants."""
+    samples = plan.samples()
+    source = np.ascontiguousarray(samples[0][1], dtype=np.float32)
+    mesh.GetPointsAttr().Set(Vt.Vec3fArray.FromNumpy(source))
+    every = np.concatenate([np.asarray(p, dtype=np.float32) for _t, p in samples])
+    mesh.GetExtentAttr().Set(_extent(every))  # the extent over the whole morph
+    skel = UsdSkel.Skeleton.Define(stage, root.GetPath().AppendChild("Skel"))
+    identity = Gf.Matrix4d(1.0)
+    skel.CreateJointsAttr(Vt.TokenArray(["root"]))
+    skel.CreateBindTransformsAttr(Vt.Matrix4dArray([identity]))
+    skel.CreateRestTransformsAttr(Vt.Matrix4dArray([identity]))
+    anim = UsdSkel.Animation.Define(stage, skel.GetPath().AppendChild("Morph"))
+    anim.CreateJointsAttr(Vt.TokenArray(["root"]))
+    anim.CreateTranslationsAttr(Vt.Vec3fArray([Gf.Vec3f(0.0)]))
+    anim.CreateRotationsAttr(Vt.QuatfArray([Gf.Quatf(1.0)]))
+    anim.CreateScalesAttr(Vt.Vec3hArray([Gf.Vec3h(1.0)]))
+    names = ["morph"] if len(samples) == 2 else [f"morph_{k:03d}" for k in range(1, len(samples))]
+    anim.CreateBlendShapesAttr(Vt.TokenArray(names))
+    weights = anim.CreateBlendShapeWeightsAttr()
+    weights.Set(Vt.FloatArray([0.0] * len(names)))  # the source, for clients reading the default
+    for j, (time, _p) in enumerate(samples):
+        w = np.zeros(len(names), dtype=np.float32)
+        if j:
+            w[j - 1] = 1.0
+        weights.Set(Vt.FloatArray.FromNumpy(w), Usd.TimeCode(time))
+    UsdSkel.BindingAPI.Apply(skel.GetPrim()).CreateAnimationSourceRel().SetTargets([anim.GetPath()])
+    binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
+    binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
+    binding.CreateJointIndicesPrimvar(constant=True, elementSize=1).Set(Vt.IntArray([0]))
+    binding.CreateJointWeightsPrimvar(constant=True, elementSize=1).Set(Vt.FloatArray([1.0]))
+    binding.CreateGeomBindTransformAttr(identity)
+    binding.CreateBlendShapesAttr(Vt.TokenArray(names))
+    targets = []
+    for name, (_t, pts) in zip(names, samples[1:]):
+        shape = UsdSkel.BlendShape.Define(stage, mesh.GetPath().AppendChild(name))
+        offsets = np.ascontiguousarray(np.asarray(pts, dtype=np.float64) - samples[0][1], dtype=np.float32)
+        shape.CreateOffsetsAttr(Vt.Vec3fArray.FromNumpy(offsets))
+        targets.append(shape.GetPath())
+    binding.CreateBlendShapeTargetsRel().SetTargets(targets)
+
+
 def author_stage(stage: Usd.Stage, plan: StagePlan) -> Usd.Prim:
     """Author ``plan`` into an empty ``stage``; returns the mesh prim."""
     stage.SetStartTimeCode(plan.start)
@@ -27,7 +74,8 @@ def author_stage(stage: Usd.Stage, plan: StagePlan) -> Usd.Prim:
     UsdGeom.SetStageUpAxis(stage, plan.up_axis)
     UsdGeom.SetStageMetersPerUnit(stage, plan.meters_per_unit)
 
-    root = UsdGeom.Xform.Define(stage, Sdf.Path.absoluteRootPath.AppendChild(plan.root_name))
+    root_path = Sdf.Path.absoluteRootPath.AppendChild(plan.root_name)
+    root = UsdSkel.Root.Define(stage, root_path) if plan.encoding == "blendshape" else UsdGeom.Xform.Define(stage, root_path)
     stage.SetDefaultPrim(root.GetPrim())
     Usd.ModelAPI(root).SetKind("component")
     mesh = UsdGeom.Mesh.Define(stage, root.GetPath().AppendChild(plan.mesh_name))
@@ -37,11 +85,14 @@ def author_stage(stage: Usd.Stage, plan: StagePlan) -> Usd.Prim:
     mesh.CreateSubdivisionSchemeAttr(plan.subdivision_scheme)
     points = mesh.CreatePointsAttr()
     extent = mesh.CreateExtentAttr()
-    # linear: two samples, USD's interpolation gives (1-w) V0 + w V1 in between (thesis eq. 3.12);
-    # a rotation-aware path: a sample at every kept frame, linear between them
-    for time, pts in plan.samples():
-        points.Set(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pts, dtype=np.float32)), Usd.TimeCode(time))
-        extent.Set(_extent(pts.astype(np.float32)), Usd.TimeCode(time))
+    if plan.encoding == "blendshape":
+        _blend_shapes(stage, root.GetPrim(), mesh, plan)
+    else:
+        # linear: two samples, USD's interpolation gives (1-w) V0 + w V1 in between (thesis eq. 3.12);
+        # a rotation-aware path: a sample at every kept frame, linear between them
+        for time, pts in plan.samples():
+            points.Set(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pts, dtype=np.float32)), Usd.TimeCode(time))
+            extent.Set(_extent(pts.astype(np.float32)), Usd.TimeCode(time))
 
     st = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar(
         plan.shading.uv_primvar, Sdf.ValueTypeNames.TexCoord2fArray, plan.st_interpolation
