@@ -186,15 +186,16 @@ def test_exit_codes_are_documented_in_the_readme():
 
 
 def test_the_cli_offers_exactly_what_the_library_does():
-    from usdmorph import channels, options
+    from usdmorph import channels
     from usdmorph.cli import build_parser
-    from usdmorph.uv.shared_map import UV_METHODS
-    from usdmorph.warp.resample import FILTERS
+    from usdmorph.uv.shared_map import METHODS
+    from usdmorph.warp.resample import _KERNEL
+    from usdmorph.write.image_write import _EXR_CODES
 
     actions = {a.dest: a for a in build_parser()._actions}
-    assert set(actions["filter"].choices) == set(FILTERS)
-    assert set(actions["uv_method"].choices) == set(UV_METHODS)
-    assert set(actions["compression"].choices) == set(options.EXR_COMPRESSIONS)
+    assert set(actions["filter"].choices) == set(_KERNEL)  # the kernels resample has
+    assert set(actions["uv_method"].choices) == set(METHODS)
+    assert set(actions["compression"].choices) == set(_EXR_CODES)
     assert set(actions["working_space"].choices) == set(channels.WORKING_SPACES)
 
 

@@ -250,7 +250,7 @@ def test_the_table_matches_what_the_library_implements():
     from usdmorph.write import image_write
 
     assert set(options.FILTERS) == set(resample._KERNEL)
-    assert set(options.UV_METHODS) == set(shared_map.UV_METHODS)
+    assert set(options.UV_METHODS) == set(shared_map.METHODS)
     assert set(options.EXR_COMPRESSIONS) == set(image_write._EXR_CODES)
     assert tuple(channels.WORKING_SPACES) == options.WORKING_SPACES
 

@@ -28,6 +28,8 @@ from .rotate import build_shared_uv, estimate_rotation, shared_corner_index, wel
 
 log = logging.getLogger("usdmorph")
 
+#: what build_shared_map implements (the option table's UV_METHODS must list the same: tested)
+METHODS = ("arap", "rotate")
 DEFAULT_UV_METHOD = UV_METHODS[0]
 
 
@@ -179,14 +181,14 @@ def build_shared_map(source: UVSet, target: UVSet, tris: Triangulation, points_s
                      padding: int | None = None, tiles: int = 0) -> SharedUV:
     """Build the shared map by ``method`` and attach its quality report (``SharedUV.quality``).
     ``tiles``: lay the charts out over that many UDIM tiles of ``size``² (``arap`` only)."""
-    if method not in UV_METHODS:
-        raise ValueError(f"unknown uv method {method!r}; choose from {', '.join(UV_METHODS)}")
+    if method not in METHODS:
+        raise ValueError(f"unknown uv method {method!r}; choose from {', '.join(METHODS)}")
     source, target = weld(source, face_indices), weld(target, face_indices)
     if method == "rotate":
         if tiles:
             raise ValueError("UDIM output needs the arap method, which packs charts")
         shared, facts = build_shared_uv(source, target, tris, blend=blend), {}
-    else:
+    else:  # arap
         shared, facts = build_arap(source, target, tris, points_src, points_tgt, face_indices, blend, size, padding,
                                    tiles)
     grid = udim_layout(tiles_used(shared.corners()[tris.corners])) if tiles else (1, 1)
