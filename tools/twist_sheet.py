@@ -22,7 +22,7 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "tests", "helpers"))
 
 from builders import write_mesh_layer, write_texture
-from shapes import bar, twist
+from shapes import bar, cell_uvs, twist
 
 
 def painted_layers(folder: str):
@@ -39,9 +39,7 @@ def painted_layers(folder: str):
         u, v = i % grid, i // grid
         image[(grid - 1 - v) * cell:(grid - v) * cell, u * cell:(u + 1) * cell] = colour
     tex = write_texture(os.path.join(folder, "paint.png"), image)
-    corner = np.array([[0.15, 0.15], [0.85, 0.15], [0.15, 0.85]])
-    cells = np.stack([np.arange(len(tris)) % grid, np.arange(len(tris)) // grid], 1)[:, None, :]
-    uv = ((cells + corner[None]) / grid).reshape(-1, 2)
+    uv = cell_uvs(len(tris), margin=0.15)  # the cells painted above
     counts = np.full(len(tris), 3)
     layers = []
     for name, p in (("straight", points), ("twisted", twist(points, 180.0))):

@@ -29,7 +29,7 @@ from .read.inputs import read_meshes
 from .read.textures import atlas_side, read_colour
 from .runtime import progress
 from .runtime.isolate import DEFAULT_TIMEOUT_S, run_isolated
-from .shape.path import arap_samples, face_deformation, is_closed, path_figures, thin_samples
+from .shape.path import ArapPath, is_closed, path_figures, thin_samples
 from .udim import tiles_used, udim_layout
 from .uv.packing import default_padding
 from .uv.shared_map import build_shared_map
@@ -293,12 +293,13 @@ def shape_path(inputs: Inputs, o: AnimationOptions, timer) -> Shape:
     start, end = o.frames
     with timer.step("shape_path", f"interpolating the shape as rigidly as possible over frames {start:g}-{end:g}"):
         tris = src.face_indices[inputs.tris.corners]
-        samples = arap_samples(src.points, tgt.points, tris, start, end)
+        path = ArapPath(src.points, tgt.points, tris)  # one face deformation: the path and the count below
+        samples = path.samples(start, end)
         both = np.concatenate([src.points, tgt.points])
         diagonal = float(np.linalg.norm(both.max(axis=0) - both.min(axis=0))) if len(both) else 0.0
         kept = thin_samples(samples, o.path_tolerance * diagonal)
         figures = path_figures(kept, tris, is_closed(tris))
-        inverted = np.nonzero(face_deformation(src.points, tgt.points, tris).inverted)[0]
+        inverted = np.nonzero(path.deformation.inverted)[0]
     faces = sorted({int(f) for f in inputs.tris.face[inverted]})
     if faces:
         log.warning("the target turns %d faces of the source inside out (faces %s%s): the path passes through them "

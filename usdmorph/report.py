@@ -9,6 +9,7 @@ import os
 
 from ._version import __version__
 from .model import Image, MeshData, SharedUV
+from .udim import tile_files
 
 log = logging.getLogger("usdmorph")
 
@@ -96,7 +97,7 @@ def morph_report(output: str, inputs, decoded, shared, warped, textures, o, writ
                 "color_space": t.working_space, "channels": decoded.layout, "opacity_from_alpha": decoded.opacity},
         "material_inputs": {ch.name: {"source": ch.sources[0], "target": ch.sources[1],
                                       "files": [os.path.join(folder, f) for n in textures.inputs.get(ch.name, ())
-                                                for f in _tile_files(n, textures.used)]}
+                                                for f in tile_files(n, textures.used)]}
                             for ch in warped.extra},
         "frames": list(o.animation.frames),
         "fps": o.animation.fps,
@@ -104,8 +105,3 @@ def morph_report(output: str, inputs, decoded, shared, warped, textures, o, writ
         "options": o.report(),
     }
 
-
-def _tile_files(name: str, used) -> list[str]:
-    from .udim import tile_files
-
-    return tile_files(name, used)

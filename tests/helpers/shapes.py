@@ -65,3 +65,12 @@ def rotation(axis, degrees: float) -> np.ndarray:
     a = np.radians(degrees)
     k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     return np.eye(3) + np.sin(a) * k + (1 - np.cos(a)) * k @ k
+
+
+def cell_uvs(count: int, margin: float = 0.1) -> np.ndarray:
+    """(3 count, 2) faceVarying st giving each of ``count`` triangles its own cell of a square
+    grid (corners ``margin`` inside it): a map with no collapsed triangle on any closed shape."""
+    grid = int(np.ceil(np.sqrt(count)))
+    cell = np.stack([np.arange(count) % grid, np.arange(count) // grid], 1)[:, None, :]
+    corners = np.array([[margin, margin], [1 - margin, margin], [margin, 1 - margin]])
+    return ((cell + corners[None]) / grid).reshape(-1, 2)

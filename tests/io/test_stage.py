@@ -348,12 +348,9 @@ def test_an_arap_path_is_written_as_samples_usd_interpolates_within_the_toleranc
     """--interpolation arap: a sample at every frame USD's linear interpolation cannot stand
     in for (judged through USD's own interpolation at every integer frame), an extent at each,
     the ends exact; the stage still validates."""
-    import sys
-
-    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "helpers"))
     from builders import write_mesh_layer, write_texture
     from pxr import UsdGeom
-    from shapes import bar, twist
+    from shapes import bar, cell_uvs, twist
     from stage_checks import shader_default_errors, validation_errors
 
     import usdmorph
@@ -362,9 +359,7 @@ def test_an_arap_path_is_written_as_samples_usd_interpolates_within_the_toleranc
     points, tris = bar(n_long=8, n_side=2)
     target = twist(points, 180.0)
     tex = write_texture(str(tmp_path / "t.png"), np.full((8, 8, 3), 0.5, np.float32))
-    grid = int(np.ceil(np.sqrt(len(tris))))  # each triangle its own cell of the map: no seams to match
-    cell = np.stack([np.arange(len(tris)) % grid, np.arange(len(tris)) // grid], 1)[:, None, :]
-    uv = ((cell + np.array([[0.1, 0.1], [0.9, 0.1], [0.1, 0.9]])[None]) / grid).reshape(-1, 2)
+    uv = cell_uvs(len(tris))  # each triangle its own cell of the map: no seams to match
     counts = np.full(len(tris), 3)
     s, t = (write_mesh_layer(str(tmp_path / f"{n}.usda"), p, counts, tris.ravel(), uv, np.arange(len(uv)), "faceVarying",
                              tex, root=n.upper()) for n, p in (("s", points), ("t", target)))
@@ -393,12 +388,9 @@ def test_the_blendshape_encoding_plays_the_same_path_in_usdskel(tmp_path, interp
     """--encoding blendshape: UsdSkel's own evaluation (BakeSkinning, on the stage in memory)
     gives the points encoding's points at every frame, within 1e-5 of the diagonal, and the
     stage still validates."""
-    import sys
-
-    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "helpers"))
     from builders import write_mesh_layer, write_texture
     from pxr import Gf, UsdGeom, UsdSkel
-    from shapes import bar, twist
+    from shapes import bar, cell_uvs, twist
     from stage_checks import shader_default_errors, validation_errors
 
     import usdmorph
@@ -406,9 +398,7 @@ def test_the_blendshape_encoding_plays_the_same_path_in_usdskel(tmp_path, interp
     points, tris = bar(n_long=8, n_side=2)
     target = twist(points, 150.0) + [0.5, 0.0, 0.0]
     tex = write_texture(str(tmp_path / "t.png"), np.full((8, 8, 3), 0.5, np.float32))
-    grid = int(np.ceil(np.sqrt(len(tris))))
-    cell = np.stack([np.arange(len(tris)) % grid, np.arange(len(tris)) // grid], 1)[:, None, :]
-    uv = ((cell + np.array([[0.1, 0.1], [0.9, 0.1], [0.1, 0.9]])[None]) / grid).reshape(-1, 2)
+    uv = cell_uvs(len(tris))
     counts = np.full(len(tris), 3)
     s, t = (write_mesh_layer(str(tmp_path / f"{n}.usda"), p, counts, tris.ravel(), uv, np.arange(len(uv)), "faceVarying",
                              tex, root=n.upper()) for n, p in (("s", points), ("t", target)))

@@ -151,6 +151,19 @@ class ArapPath:
         self.unused = np.setdiff1d(np.arange(n), self.used)
         self.solver = splu(lap[keep][:, keep].tocsc()) if len(keep) else None
 
+    def samples(self, start: float, end: float, threads: int = 0) -> list:
+        """[(time, points)] at every frame of the range. The frames are independent once the
+        matrix is factored: ``threads`` of them at a time (0: the core count; numpy's batched
+        products and SuperLU's solves release the GIL)."""
+        import os
+        from concurrent.futures import ThreadPoolExecutor
+
+        frames = frames_of(start, end)
+        workers = max(1, min(len(frames), threads or os.cpu_count() or 1))
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            points = list(pool.map(lambda f: self.at((f - start) / (end - start)), frames))
+        return list(zip(frames, points))
+
     def at(self, t: float) -> np.ndarray:
         """(n, 3) the points at ``t`` (0: the source's, 1: the target's, exactly)."""
         if t <= 0.0:
@@ -178,18 +191,8 @@ def frames_of(start: float, end: float) -> list[float]:
 
 def arap_samples(source: np.ndarray, target: np.ndarray, tris: np.ndarray, start: float, end: float,
                  threads: int = 0) -> list:
-    """[(time, points)] at every frame of the range on the rotation-aware path. The frames are
-    independent once the matrix is factored: ``threads`` of them at a time (0: the core count;
-    numpy's batched products and SuperLU's solves release the GIL)."""
-    import os
-    from concurrent.futures import ThreadPoolExecutor
-
-    path = ArapPath(source, target, tris)
-    frames = frames_of(start, end)
-    workers = max(1, min(len(frames), threads or os.cpu_count() or 1))
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        points = list(pool.map(lambda f: path.at((f - start) / (end - start)), frames))
-    return list(zip(frames, points))
+    """[(time, points)] at every frame of the range on the rotation-aware path."""
+    return ArapPath(source, target, tris).samples(start, end, threads)
 
 
 def thin_samples(samples: list, tolerance: float) -> list:
