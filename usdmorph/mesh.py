@@ -104,3 +104,20 @@ def check_uv_area(mesh: MeshData, where: str) -> None:
     if share > MAX_COLLAPSED_SURFACE:
         raise InputError(f"mesh {where} primvars:{mesh.uv.name} gives {share:.0%} of the surface no UV area "
                          "(collapsed UVs); unwrap the mesh or pass another --uv-primvar.")
+
+
+def convert_frame(points: np.ndarray, from_up: str, from_mpu: float, to_up: str, to_mpu: float) -> tuple[np.ndarray, str]:
+    """Express points authored in (from_up, from_mpu) in the frame (to_up, to_mpu)."""
+    out = np.asarray(points, dtype=np.float64)
+    notes = []
+    if from_mpu != to_mpu:
+        out = out * (from_mpu / to_mpu)
+        notes.append(f"scaled by {from_mpu / to_mpu:g} (metersPerUnit {from_mpu:g} -> {to_mpu:g})")
+    if from_up != to_up:
+        x, y, z = out[:, 0], out[:, 1], out[:, 2]
+        if from_up == "Y" and to_up == "Z":  # +90 degrees about X: +Y becomes +Z
+            out = np.stack([x, -z, y], axis=1)
+        else:  # Z-up -> Y-up: -90 degrees about X
+            out = np.stack([x, z, -y], axis=1)
+        notes.append(f"rotated {from_up}-up -> {to_up}-up about X")
+    return out, "; ".join(notes)

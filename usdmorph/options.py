@@ -42,6 +42,8 @@ WORKING_SPACES = ("lin_rec709", "acescg", "lin_displayp3")
 COLORSPACES = ("auto", "sRGB", "raw")
 #: the points' path over time (``shape/path.py``)
 INTERPOLATIONS = ("linear", "arap")
+#: how source vertices find their places on the target (``correspond/match.py``)
+CORRESPONDENCES = ("auto", "index", "surface")
 #: how the path is written (``write/usd_write.py``)
 ENCODINGS = ("points", "blendshape")
 LOG_LEVELS = ("debug", "info", "warning", "error")
@@ -202,6 +204,23 @@ class ReadOptions:
 
 
 @dataclass(frozen=True)
+class CorrespondenceOptions:
+    """Where each source vertex goes on the target: vertex k to vertex k, or a surface fit."""
+
+    GROUP = "correspondence"
+    correspondence: str = option("auto", choices=CORRESPONDENCES, digest=True,
+                                 digest_if=lambda o: o.match.correspondence != "auto",
+                                 help="index: vertex k goes to vertex k (one topology); surface: the source aligned, "
+                                 "bent onto the target and projected, for any two meshes; auto: index when both have "
+                                 "one topology and no --landmarks are given, else surface (default: auto)")
+    # its content is hashed with the other files read
+    landmarks: str | None = option(None, metavar="FILE.json", path=True,
+                                   help='pairs of points that must land on each other: {"landmarks": [{"name": "eye", '
+                                   '"source": [x, y, z] or {"vertex": N}, "target": ...}]}, positions in each stage\'s '
+                                   "world space; needed where the shapes differ (see the README)")
+
+
+@dataclass(frozen=True)
 class SharedUVOptions:
     """The shared UV map: its method, where it sits between the two maps, its layout."""
 
@@ -314,7 +333,7 @@ class RunOptions:
                            help="read and verify in child processes (False: in this process, for tests and debuggers)")
 
 
-GROUPS = {"read": ReadOptions, "shared_uv": SharedUVOptions, "textures": TextureOptions,
+GROUPS = {"read": ReadOptions, "match": CorrespondenceOptions, "shared_uv": SharedUVOptions, "textures": TextureOptions,
           "animation": AnimationOptions, "run": RunOptions}
 MORPH_OPTIONS: tuple[Option, ...] = tuple(o for cls in GROUPS.values() for o in _table(cls))
 _BY_NAME = {o.name: o for o in MORPH_OPTIONS}
@@ -334,12 +353,19 @@ def _udim_out_needs_arap(o: MorphOptions) -> str | None:
     return None
 
 
+def _index_takes_no_landmarks(o: MorphOptions) -> str | None:
+    if o.match.correspondence == "index" and o.match.landmarks:
+        return ("--correspondence index pairs vertex k with vertex k; --landmarks needs --correspondence surface "
+                "(or auto).")
+    return None
+
+
 #: the order in which a morph's options are checked (the first problem is the one reported):
 #: single options by name, checks across options as functions
 MORPH_CHECKS = ("uv_blend", "uv_method", "filter", "working_space", "compression", "fps", "fallback_keys", "padding",
                 "udim_tiles", _udim_tiles_need_udim_out, _udim_out_needs_arap, "texture_size", "read_timeout",
                 "read_memory_mb", "wait_lock", "threads", "source_colorspace", "target_colorspace", "interpolation",
-                "encoding", "path_tolerance")
+                "encoding", "path_tolerance", "correspondence", _index_takes_no_landmarks)
 
 
 @dataclass(frozen=True)
@@ -352,6 +378,7 @@ class MorphOptions:
     """
 
     read: ReadOptions = field(default_factory=ReadOptions)
+    match: CorrespondenceOptions = field(default_factory=CorrespondenceOptions)
     shared_uv: SharedUVOptions = field(default_factory=SharedUVOptions)
     textures: TextureOptions = field(default_factory=TextureOptions)
     animation: AnimationOptions = field(default_factory=AnimationOptions)

@@ -17,13 +17,14 @@ import numpy as np
 from . import channels
 from . import report as reporting
 from ._version import __version__
+from .correspond.match import Match, resolve, surface_match
 from .errors import OutputError, quote_path
 from .files import write_json_atomic
 from .material.inputs import Channel, morph_channels
 from .material.keys import TextureSet, texture_set
 from .mesh import triangulate
 from .model import Image, MeshData, SharedUV, Triangulation
-from .options import AnimationOptions, MorphOptions, RunOptions, SharedUVOptions, TextureOptions
+from .options import AnimationOptions, CorrespondenceOptions, MorphOptions, RunOptions, SharedUVOptions, TextureOptions
 from .read import image_read
 from .read.inputs import read_meshes
 from .read.textures import atlas_side, read_colour
@@ -37,6 +38,7 @@ from .warp.coverage import Coverage, compute_coverage
 from .warp.gutter import unpremultiply
 from .warp.resample import set_threads, warp_texture
 from .warp.seams import find_seams
+from .warp.transfer import Straddles, normal_turns, straddle_texels
 from .write import commit, digest, schema
 from .write.plan import rel, stage_plan
 from .write.textures import write_textures
@@ -60,11 +62,15 @@ class MorphResult:
 
 @dataclass(frozen=True)
 class Inputs:
-    """Both meshes (the target in the source's frame) and the source's triangulation."""
+    """Both meshes (the target in the source's frame) and the source's triangulation. With a
+    surface correspondence ``target`` is the target seen through the source's topology (its
+    points at the source vertices' places, its UVs at the source's corners) and ``match`` the
+    correspondence (the target as read, the seams' straddles, the figures)."""
 
     source: MeshData
     target: MeshData
     tris: Triangulation
+    match: Match | None = None
 
 
 @dataclass(frozen=True)
@@ -89,6 +95,7 @@ class Shared:
     used: tuple  # UDIM tiles written; () for one atlas
     grid: tuple  # (columns, rows) of the tiles' mosaic; (1, 1) for one atlas
     coverage: Coverage | None = None
+    straddles: Straddles | None = None  # texels the target's map is read at one by one (a surface correspondence)
 
 
 @dataclass(frozen=True)
@@ -170,9 +177,9 @@ def _run(source: str, target: str, output: str, o: MorphOptions, scratch: str) -
     for note in notes:
         log.warning("%s", note)
     commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], o.run.force)
+    inputs = correspond(src, tgt, o.match, timer)
     with timer.step("read_textures", "decoding textures"):
-        inputs = Inputs(src, tgt, triangulate(src.face_counts))  # also which UDIM tiles the UVs use
-        decoded = decode_textures(inputs, o.textures)
+        decoded = decode_textures(inputs, o.textures)  # also which UDIM tiles the UVs use
     shared = build_shared(inputs, decoded, o.shared_uv, timer)
     with timer.step("rasterize", f"rasterising the shared map at {shared.grid[0] * shared.size}x"
                     f"{shared.grid[1] * shared.size}"):
@@ -189,13 +196,29 @@ def _run(source: str, target: str, output: str, o: MorphOptions, scratch: str) -
             write_debug_images(o.run.debug_images, src, tgt, decoded.source, decoded.target, shared.uv, inputs.tris,
                                warped.colour, extra=warped.extra, grids=grids)
     result = reporting.morph_report(output, inputs, decoded, shared, warped, textures, o, written)
-    result.update(timings_s=timer.times, job_digest=job_digest, path=shape.figures)
+    result.update(timings_s=timer.times, job_digest=job_digest, path=shape.figures,
+                  correspondence=inputs.match.figures if inputs.match else {"method": "index"})
     if o.run.report:
         _write_report(o.run.report, result)
     return MorphResult(output=output, textures=written, report=result, shared_uv=shared.uv)
 
 
 # --- the steps ----------------------------------------------------------------------------------
+
+def correspond(src: MeshData, tgt: MeshData, o: CorrespondenceOptions, timer) -> Inputs:
+    """Vertex k to vertex k (``index``), or each source vertex's place on the target's surface
+    (``surface``: aligned, fitted, projected, landmarks met), the target then seen through the
+    source's topology."""
+    tris = triangulate(src.face_counts)
+    if resolve(o.correspondence, o.landmarks, src, tgt) == "index":
+        return Inputs(src, tgt, tris)
+    what = f"with {o.landmarks}" if o.landmarks else "automatically"
+    with timer.step("correspond", f"fitting the source onto the target's surface {what}"):
+        wrapped, match = surface_match(src, tgt, tris.corners, o.landmarks,
+                                       progress=lambda k: progress.note(f"fitting: step {k}"))
+    reporting.log_correspondence(match.figures)
+    return Inputs(src, wrapped, tris, match)
+
 
 def decode_textures(inputs: Inputs, o: TextureOptions) -> Decoded:
     """Both colour textures decoded (UDIM tiles as one mosaic), in one channel layout (colour if
@@ -231,7 +254,10 @@ def build_shared(inputs: Inputs, decoded: Decoded, o: SharedUVOptions, timer) ->
         size = o.texture_size or max(atlas_side(src_tile, src.texture), atlas_side(tgt_tile, tgt.texture))
     with timer.step("shared_uv", f"building the shared UV map ({o.uv_method}, blend {o.uv_blend:g}"
                     + (f", over {tiles} UDIM tiles)" if tiles else ")")):
-        shared = build_shared_map(src.uv, tgt.uv, inputs.tris, src.points, tgt.points, src.face_indices,
+        # a surface correspondence: the target's UVs at the source's corners jump across its seams,
+        # so the shared map is the source's own, repacked (no fold or overlap it does not have)
+        shared = build_shared_map(src.uv, src.uv if inputs.match else tgt.uv, inputs.tris, src.points, tgt.points,
+                                  src.face_indices,
                                   method=o.uv_method, blend=o.uv_blend, size=size, padding=o.padding,
                                   input_sizes=(src_tile, tgt_tile), tiles=tiles)
     reporting.log_shared_map(shared, o.uv_method)
@@ -251,7 +277,10 @@ def rasterize_shared(inputs: Inputs, shared: Shared, o: SharedUVOptions) -> Shar
     reach = uv.quality.get("padding_texels") or (default_padding(shared.size) if o.padding is None else o.padding)
     raster = (shared.grid[0] * shared.size, shared.grid[1] * shared.size)
     coverage = compute_coverage(shared_tri, raster, seams=seams, reach=max(float(reach), 2.0))
-    return replace(shared, coverage=coverage)
+    straddles = None
+    if inputs.match is not None:
+        straddles = straddle_texels(coverage, inputs.match, inputs.source.face_indices[tris.corners])
+    return replace(shared, coverage=coverage, straddles=straddles)
 
 
 def warp_textures(inputs: Inputs, decoded: Decoded, shared: Shared, o: TextureOptions, timer) -> Warped:
@@ -262,9 +291,18 @@ def warp_textures(inputs: Inputs, decoded: Decoded, shared: Shared, o: TextureOp
             # premultiplied in, straight out (usdmorph.channels)
             progress.note(f"warping the {role} texture")
             input_tri = mesh.uv.corners()[inputs.tris.corners] / decoded.grids[role]  # UDIM space -> the mosaic
-            premultiplied = warp_texture(img.pixels, shared.coverage, input_tri, wrap=mesh.texture.wrap, filter=o.filter)
+            at = _at_texels(shared, decoded.grids[role]) if role == "target" else None
+            premultiplied = warp_texture(img.pixels, shared.coverage, input_tri, wrap=mesh.texture.wrap, filter=o.filter,
+                                         at_texels=at)
             colour[role] = unpremultiply(premultiplied, decoded.layout)
     return Warped(colour=colour, extra=tuple(_warp_inputs(inputs, decoded, shared, o, timer)))
+
+
+def _at_texels(shared: Shared, grid) -> tuple | None:
+    """The straddling texels and the target's st there, in the mosaic's space."""
+    if shared.straddles is None:
+        return None
+    return shared.straddles.texels, shared.straddles.st / grid
 
 
 def _warp_inputs(inputs: Inputs, decoded: Decoded, shared: Shared, o: TextureOptions, timer) -> list[Channel]:
@@ -273,8 +311,13 @@ def _warp_inputs(inputs: Inputs, decoded: Decoded, shared: Shared, o: TextureOpt
         return []
     named = sorted({m.name for m in (*src.material, *tgt.material)})
     with timer.step("warp_inputs", f"morphing the material's other inputs: {', '.join(named)}"):
-        extra = morph_channels(src, tgt, shared.coverage, inputs.tris.corners, o.filter, o.working_space,
-                               shared.uv.corners()[inputs.tris.corners])
+        shared_st = shared.uv.corners()[inputs.tris.corners]
+        per_texel = None
+        if shared.straddles is not None:  # the target's normals at straddling texels: its own frames there
+            end_tri = tgt.points[src.face_indices[inputs.tris.corners]]
+            per_texel = (shared.straddles, normal_turns(shared.straddles, inputs.match, end_tri, shared_st))
+        extra = morph_channels(src, tgt, shared.coverage, inputs.tris.corners, o.filter, o.working_space, shared_st,
+                               target_texels=per_texel)
     if decoded.opacity and any(ch.name == "opacity" for ch in extra):
         # one side's opacity is its colour texture's alpha, the other's its own input: one
         # network input cannot take both; the alpha (A = 1 where a side has none) wins
@@ -327,7 +370,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
             write_textures(staging, textures, warped.colour, sources, warped.extra, shared.grid, shared.size, exr)
             textures = replace(textures, folder=staging.seal_textures())
             plan = stage_plan(output, src, inputs.target, shared.uv, textures, o, warped.extra, shape.samples)
-            read = digest.files_read(src, inputs.target, run.scratch)
+            read = digest.files_read(src, inputs.target, run.scratch, o.match.landmarks)
             job_digest = digest.job_digest(read, o)
             out_dir = os.path.dirname(os.path.abspath(output))
             plan.provenance[digest.DIGEST_ATTR] = job_digest

@@ -30,6 +30,23 @@ def log_shared_map(shared: SharedUV, uv_method: str) -> None:
                     "; --uv-method arap removes them" if uv_method == "rotate" else "")
 
 
+def log_correspondence(figures: dict) -> None:
+    """One line of a surface correspondence's figures, and warnings where it is weak."""
+    a = figures["alignment"]
+    log.info("correspondence: %s alignment (turned %.1f degrees, scaled %.4g), %d proxy nodes, %d steps; the end surface "
+             "lies within %.2f%% (mean) / %.2f%% (p95) of the diagonal of the target, which it covers %.1f%% of; "
+             "%d inverted triangles, %d straddling the target's seams", a["method"], a["rotation_degrees"], a["scale"],
+             figures["proxy_nodes"], figures["iterations"], 100 * figures["target_to_end"]["mean"],
+             100 * figures["target_to_end"]["p95"], 100 * figures["target_covered"], figures["inverted_triangles"],
+             figures.get("straddling_triangles", 0))
+    for lm in figures.get("landmarks", ()):
+        if lm["residual"] > 0.005:
+            log.warning("landmark %s lands %.2f%% of the diagonal from its target", lm["name"], 100 * lm["residual"])
+    if figures["inverted_share"] > 0.005:
+        log.warning("%.1f%% of the triangles are inside out at the end of the morph: add landmarks where the shapes "
+                    "differ", 100 * figures["inverted_share"])
+
+
 def describe_input(mesh: MeshData, image: Image) -> dict:
     """What was read of one input: its layer, prim, read time, sizes, UVs, frame and texture."""
     return {
@@ -87,7 +104,7 @@ def morph_report(output: str, inputs, decoded, shared, warped, textures, o, writ
         "output": output,
         "textures": written,
         "source": describe_input(inputs.source, decoded.source),
-        "target": describe_input(inputs.target, decoded.target),
+        "target": describe_input(inputs.match.target if inputs.match else inputs.target, decoded.target),
         "shared_uv": shared_map_report(shared.uv, o.shared_uv),
         "texture_size": [shared.size, shared.size],
         "udim_tiles": list(shared.used),

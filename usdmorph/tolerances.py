@@ -57,3 +57,7 @@ SIZEABLE_PIECE = 1e-2
 PACKING_THICKNESS = 1e-9
 #: Packing: a gap this close to the wanted gap (in texels) is the wanted gap.
 PACKING_GAP = 1e-9
+
+#: A 3D triangle whose Gram determinant is at most this share of its edges' squared lengths
+#: multiplied has no barycentric frame: a point on it takes its first corner (correspond/).
+SINGULAR_GRAM = 1e-12

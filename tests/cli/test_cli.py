@@ -128,8 +128,12 @@ def test_topology_mismatch(tmp_path, capsys):
     a = write_mesh_layer(str(tmp_path / "a.usda"), p, c, i, uv, None, "vertex", tex)
     p2, c2, i2, uv2 = grid_mesh(3, 2)
     b = write_mesh_layer(str(tmp_path / "b.usda"), p2, c2, i2, uv2, None, "vertex", tex)
-    code, _o, err = run([a, b, "-o", tmp_path / "m.usdc"], capsys)
+    code, _o, err = run([a, b, "-o", tmp_path / "m.usdc", "--correspondence", "index"], capsys)
     _assert_one_line_error(err, code, 65, "a.usda", "</World/Mesh>", "b.usda", "9 points", "12 points")
+    assert not (tmp_path / "m.usdc").exists()
+    code, _o, err = run([a, a, "-o", tmp_path / "m.usdc", "--correspondence", "index", "--landmarks",
+                         tmp_path / "p.json"], capsys)
+    _assert_one_line_error(err, code, 64, "--landmarks", "--correspondence surface")
 
 
 def test_several_meshes_need_a_prim(tmp_path, capsys):

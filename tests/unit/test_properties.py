@@ -10,6 +10,7 @@ from builders import analytic_image, similarity, write_mesh_layer, write_texture
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from usdmorph.correspond.match import resolve
 from usdmorph.errors import InputError, TopologyMismatchError, UsdMorphError
 from usdmorph.mesh import triangulate
 from usdmorph.read import usd_mesh
@@ -121,7 +122,8 @@ def test_every_one_field_mutation_is_rejected_with_the_right_error(fields, mutat
                 bad["uv_indices"] = np.concatenate([bad["uv_indices"], [0]])
         expected = TopologyMismatchError
     try:
-        _read(bad, fields)
+        src, tgt, _notes = _read(bad, fields)
+        resolve("index", None, src, tgt)  # the reader takes any two meshes; index pairs need one topology
     except UsdMorphError as exc:
         assert isinstance(exc, expected), (mutation, exc)
         assert int(exc.exit_code) == 65

@@ -24,7 +24,7 @@ from ..read.textures import read_mosaic
 from ..udim import tiles_used
 from ..warp.coverage import Coverage
 from ..warp.gutter import unpremultiply
-from ..warp.normals import reframe_normals
+from ..warp.normals import reframe_normals, turn_normals
 from ..warp.resample import warp_texture
 
 _INDEX = {"r": 0, "g": 1, "b": 2, "a": 3}
@@ -76,10 +76,12 @@ def _select(pixels: np.ndarray, layout: str, inp: MaterialInput, mx_type: str) -
 
 
 def morph_channels(src: MeshData, tgt: MeshData, coverage: Coverage, tri_corners: np.ndarray, filter: str,
-                   working_space: str, shared_st: np.ndarray | None = None) -> list[Channel]:
+                   working_space: str, shared_st: np.ndarray | None = None, target_texels=None) -> list[Channel]:
     """Every channel of the morph besides diffuseColor, in ``SURFACE_INPUTS`` order.
     ``shared_st``: (t, 3, 2) the shared map's triangles in its own (UDIM) space, for the
-    tangent frames of normal maps (each end's on that end's geometry)."""
+    tangent frames of normal maps (each end's on that end's geometry). ``target_texels``:
+    (``warp.transfer.Straddles``, (k, 2, 2) normal turns) where a surface correspondence reads
+    the target's map texel by texel."""
     by_side = [{m.name: m for m in mesh.material} for mesh in (src, tgt)]
     decoded: dict[tuple, tuple[Image, np.ndarray | float]] = {}  # one decode per file and mode (an ORM texture feeds three inputs)
     out = []
@@ -111,12 +113,17 @@ def morph_channels(src: MeshData, tgt: MeshData, coverage: Coverage, tri_corners
             if kind == "colour" and working_space != "lin_rec709":
                 plane = image_read.to_working_space(plane, working_space)
             input_tri = mesh.uv.corners()[tri_corners] / grid  # UDIM space -> the mosaic
+            per_texel = target_texels if i == 1 else None
+            at = (per_texel[0].texels, per_texel[0].st / grid) if per_texel else None
             # data may be signed once scale and bias are applied (a normal in [-1, 1]): no clamp at 0
-            pixels[i] = warp_texture(plane, coverage, input_tri, wrap=ref.wrap, filter=filter, signed=data)
+            pixels[i] = warp_texture(plane, coverage, input_tri, wrap=ref.wrap, filter=filter, signed=data, at_texels=at)
             if kind == "normal":  # each end's normals in the shared map's frames on that end's geometry
+                raw = pixels[i].reshape(-1, 3)[per_texel[0].texels].copy() if per_texel else None
                 tri_points = mesh.points[mesh.face_indices[tri_corners]]
                 reframe_normals(pixels[i], coverage, mesh.uv.corners()[tri_corners], tri_points,
                                 coverage.tri_st if shared_st is None else shared_st)
+                if per_texel:  # the straddling texels: from the target's own frame there
+                    pixels[i].reshape(-1, 3)[per_texel[0].texels] = turn_normals(raw, per_texel[1])
             sources.append(f"{ref.name} ({inp.output})")
         out.append(Channel(name=name, kind=kind, mx_type=mx_type, pixels=(pixels[0], pixels[1]),
                            values=(values[0], values[1]), sources=(sources[0], sources[1])))

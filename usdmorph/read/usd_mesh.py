@@ -14,7 +14,7 @@ import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom
 
 from ..errors import InputError, exception_text, library_text, quote_path
-from ..mesh import check_mesh, check_same_topology
+from ..mesh import check_mesh, convert_frame
 from ..model import MeshData, TextureRef, UVSet
 from .usd_material import find_texture, read_material_inputs
 from .usd_stage import check_composition, find_mesh, open_stage
@@ -126,27 +126,9 @@ def read_inputs(source: str, target: str, source_prim: str | None, target_prim: 
         check_mesh(mesh)
         meshes.append(mesh)
     src, tgt = meshes
-    check_same_topology(src, tgt)
     converted, note = convert_frame(tgt.points, tgt.up_axis, tgt.meters_per_unit, src.up_axis, src.meters_per_unit)
     tgt = dataclasses.replace(tgt, points=converted, conversion=note)
     return src, tgt, notes
-
-
-def convert_frame(points: np.ndarray, from_up: str, from_mpu: float, to_up: str, to_mpu: float) -> tuple[np.ndarray, str]:
-    """Express points authored in (from_up, from_mpu) in the frame (to_up, to_mpu)."""
-    out = np.asarray(points, dtype=np.float64)
-    notes = []
-    if from_mpu != to_mpu:
-        out = out * (from_mpu / to_mpu)
-        notes.append(f"scaled by {from_mpu / to_mpu:g} (metersPerUnit {from_mpu:g} -> {to_mpu:g})")
-    if from_up != to_up:
-        x, y, z = out[:, 0], out[:, 1], out[:, 2]
-        if from_up == "Y" and to_up == "Z":  # +90 degrees about X: +Y becomes +Z
-            out = np.stack([x, -z, y], axis=1)
-        else:  # Z-up -> Y-up: -90 degrees about X
-            out = np.stack([x, z, -y], axis=1)
-        notes.append(f"rotated {from_up}-up -> {to_up}-up about X")
-    return out, "; ".join(notes)
 
 
 def _world_transform(prim: Usd.Prim, tc: Usd.TimeCode) -> tuple[np.ndarray, str]:

@@ -69,8 +69,14 @@ def frame_turns(tri_points: np.ndarray, shared_tri_st: np.ndarray, input_tri_st:
     frame to the shared map's, both on ``tri_points`` (``tangent_frames``): with w = x Ti' +
     y Bi' + z N, x' = w.Ts' and y' = w.Bs' (z' = z). Orthogonal: a turn, or a reflection where
     one map mirrors the other. Identity where either frame is degenerate."""
-    ti, bi, _n, ok_i = tangent_frames(tri_points, input_tri_st)
-    ts, bs, _n, ok_s = tangent_frames(tri_points, shared_tri_st)
+    return turns_between(tangent_frames(tri_points, input_tri_st), tangent_frames(tri_points, shared_tri_st))
+
+
+def turns_between(frames_in, frames_out) -> np.ndarray:
+    """(t, 2, 2): a tangent-space normal's (x, y) from frames ``frames_in`` to ``frames_out``
+    (each ``tangent_frames``' (T', B', N, ok)); identity where either is degenerate."""
+    ti, bi, _n, ok_i = frames_in
+    ts, bs, _n, ok_s = frames_out
     u = np.empty((len(ti), 2, 2))
     u[:, 0, 0] = np.einsum("ti,ti->t", ti, ts)
     u[:, 0, 1] = np.einsum("ti,ti->t", bi, ts)
@@ -134,3 +140,15 @@ def normalise(img: np.ndarray) -> np.ndarray:
     _normalise(img)
     return img
 
+
+
+def turn_normals(normals: np.ndarray, turns: np.ndarray) -> np.ndarray:
+    """(k, 3) tangent-space normals with their (x, y) turned by ``turns`` (k, 2, 2), made unit
+    ((0, 0, 1) where nothing is left)."""
+    out = np.asarray(normals, dtype=np.float32).copy()
+    out[:, :2] = np.einsum("kij,kj->ki", turns, normals[:, :2])
+    length = np.linalg.norm(out, axis=1)
+    ok = length > ZERO_LENGTH
+    out[ok] /= length[ok, None]
+    out[~ok] = (0.0, 0.0, 1.0)
+    return out

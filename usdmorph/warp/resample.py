@@ -313,6 +313,7 @@ def warp_texture(
     filter: str = "bilinear",
     supersample: bool = True,
     signed: bool = False,
+    at_texels: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Re-sample ``texture`` from its own UV map into the shared map.
 
@@ -323,7 +324,9 @@ def warp_texture(
     shared map shrinks the texture, each texel averages n x n filtered sub-samples spread over
     its footprint (``supersample``; n follows the triangle's Jacobian, at most 8). The sharp
     filters' negative lobes are clamped at 0 (no negative light) unless the values are
-    ``signed`` (normals, displacement).
+    ``signed`` (normals, displacement). ``at_texels``: (flat texel indices (k,), st (k, 2)),
+    texels whose point in the texture is given one by one instead (a surface correspondence's
+    seams, ``warp/transfer.py``), looked up with the filter and no footprint.
     Returns (h, w, ch) float32 with every texel defined (gutter filled).
     """
     if filter not in FILTERS:
@@ -348,7 +351,29 @@ def warp_texture(
     out = np.empty((h, w, tex.shape[2]), dtype=np.float32)  # every texel is sampled or filled
     _sample(coverage.tri_id, coverage.bary, src, jac, subs, tex, _WRAP_CODE[wrap[0]], _WRAP_CODE[wrap[1]],
             kind, radius, out, -np.inf if signed else 0.0)
+    if at_texels is not None and len(at_texels[0]):
+        texels, st = at_texels
+        out.reshape(-1, tex.shape[2])[texels] = sample_at(tex, st, wrap, filter, signed)
     if offsets is not None:
         _dilate(out, offsets)
     return out
+
+
+def sample_at(texture: np.ndarray, st: np.ndarray, wrap: tuple[str, str] = ("repeat", "repeat"),
+              filter: str = "bilinear", signed: bool = False) -> np.ndarray:
+    """(k, ch) float32: ``texture`` looked up with the filter at each of ``st`` (k, 2), one
+    sample each (each point a triangle of three equal corners through the warp's kernel)."""
+    k = len(st)
+    tex = np.ascontiguousarray(texture, dtype=np.float32)
+    out = np.empty((1, k, tex.shape[2]), dtype=np.float32)
+    if k == 0:
+        return out[0]
+    corners = np.repeat(np.asarray(st, dtype=np.float64)[:, None, :], 3, axis=1)
+    bary = np.zeros((1, k, 3), dtype=np.float32)
+    bary[..., 0] = 1.0
+    kind, radius = _KERNEL[filter]
+    _sample(np.arange(k, dtype=np.int32)[None, :], bary, np.ascontiguousarray(corners), np.zeros((k, 2, 2)),
+            np.ones(k, dtype=np.int32), tex, _WRAP_CODE[wrap[0]], _WRAP_CODE[wrap[1]], kind, radius, out,
+            -np.inf if signed else 0.0)
+    return out[0]
 

@@ -1,0 +1,85 @@
+"""Two meshes of different topology, morphed end to end through the command line, against the
+pair's exact truth (``helpers/pairs.py``): the points at both ends, the target's texture at
+the end frame, the report, and every refusal with nothing written."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+from pxr import Usd, UsdGeom
+
+from tests.helpers.fidelity import psnr
+from tests.helpers.pairs import write_pair
+from usdmorph.cli import main
+from usdmorph.correspond.surface import Surface
+from usdmorph.read.image_read import read_texture
+
+
+@pytest.fixture(scope="module")
+def pair(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("pair")
+    source, target, truth, src, tgt = write_pair(str(folder), size=256, rings=24, levels=4, amount=0.05)
+    out = str(folder / "out" / "morph.usdc")
+    report = str(folder / "report.json")
+    code = main([source, target, "-o", out, "--report", report, "--frames", "1:24", "-q"])
+    return dict(folder=folder, source=source, target=target, truth=truth, src=src, tgt=tgt, out=out, code=code,
+                report=json.load(open(report)) if code == 0 else None)
+
+
+def test_it_morphs_and_each_end_is_where_it_belongs(pair):
+    assert pair["code"] == 0
+    stage = Usd.Stage.Open(pair["out"])
+    mesh = next(UsdGeom.Mesh(p) for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))
+    first = np.array(mesh.GetPointsAttr().Get(1), dtype=np.float64)
+    last = np.array(mesh.GetPointsAttr().Get(24), dtype=np.float64)
+    assert np.allclose(first, pair["src"][1], atol=1e-5)  # the source as it sits
+    target = Surface(pair["tgt"][1], pair["tgt"][2])
+    diag = target.diagonal
+    assert target.closest(last).distance.max() <= 1e-4 * diag + 1e-6  # on the target's surface
+    err = np.linalg.norm(last - pair["truth"], axis=1) / diag
+    assert err.mean() <= 0.01 and np.percentile(err, 95) <= 0.03
+    # the output keeps the source's topology
+    assert len(mesh.GetFaceVertexCountsAttr().Get()) == len(pair["src"][2])
+
+
+def test_the_targets_texture_arrives_through_the_truth(pair):
+    # both textures paint one colour field through the exact correspondence, so the target's,
+    # warped into the shared map at the end frame, must show what the source's shows
+    folder = os.path.dirname(pair["out"])
+    (sub,) = os.listdir(os.path.join(folder, "morph_textures"))
+    base = os.path.join(folder, "morph_textures", sub)
+    src = read_texture(os.path.join(base, "source_warped.exr"), "test", data=True).pixels
+    tgt = read_texture(os.path.join(base, "target_warped.exr"), "test", data=True).pixels
+    assert psnr(src, tgt) >= 30.0
+
+
+def test_the_report_says_how_good_the_match_is(pair):
+    c = pair["report"]["correspondence"]
+    assert c["method"] == "surface" and c["alignment"]["method"] == "automatic"
+    for key in ("fitted_to_target", "target_to_fitted", "target_to_end"):
+        assert set(c[key]) == {"mean", "p95", "p99", "max"}
+    assert c["target_to_end"]["mean"] <= 0.005 and c["target_to_end"]["p99"] <= 0.02
+    assert c["target_covered"] >= 0.99 and c["inverted_share"] <= 0.005
+    assert c["straddling_triangles"] > 0  # the target's cube charts cut across the source's triangles
+    assert pair["report"]["target"]["points"] == len(pair["tgt"][1])  # the target as read
+
+
+def test_a_bad_landmarks_file_writes_nothing(pair, capsys):
+    bad = pair["folder"] / "bad.json"
+    bad.write_text('{"landmarks": [{"name": "eye", "source": {"vertex": 0}}]}')
+    out = str(pair["folder"] / "refused" / "m.usdc")
+    code = main([pair["source"], pair["target"], "-o", out, "--landmarks", str(bad)])
+    err = capsys.readouterr().err
+    assert code == 65 and "bad.json" in err and 'entry 0 ("eye")' in err and "Traceback" not in err
+    assert not os.path.exists(out) and not os.path.exists(os.path.dirname(out))
+
+
+def test_index_refuses_two_topologies(pair, capsys):
+    out = str(pair["folder"] / "index" / "m.usdc")
+    code = main([pair["source"], pair["target"], "-o", out, "--correspondence", "index"])
+    err = capsys.readouterr().err
+    assert code == 65 and "source.usda" in err and "target.usda" in err
+    assert not os.path.exists(out)

@@ -1,0 +1,201 @@
+"""The correspondence step: which of the two ways, and the surface one end to end.
+
+``index``: vertex k of the source goes to vertex k of the target (one topology). ``surface``:
+the source aligned by a similarity, bent onto the target (``fit``), each vertex projected onto
+it, the landmarks met, the result measured and refused when the match is poor. The target is
+then seen through the source's topology (``Match.wrapped``): its points at the source's
+vertices' places and its UVs at the source's corners, so the rest of the pipeline morphs one
+topology. Where a source triangle straddles a seam of the target's UV map, its corners' UVs
+are in different charts: such triangles are listed (``straddles``) and their texels looked up
+one by one (``warp/transfer.py``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError, UsageError, quote_path
+from ..mesh import check_same_topology, convert_frame, triangulate
+from ..model import MeshData, UVSet
+from ..tolerances import TINY
+from ..triangles import islands
+from . import align
+from .fit import nonrigid, thin_plate
+from .landmarks import Placed, place, read_landmarks
+from .surface import Surface
+
+log = logging.getLogger("usdmorph")
+
+#: the match is refused when more than this share of the target's area lies farther than
+#: ``POOR_DISTANCE`` (share of its diagonal) from the fitted surface
+POOR_AREA = 0.10
+POOR_DISTANCE = 0.02
+#: a landmark's residual at the end may be at most this share of the target's diagonal
+LANDMARK_RESIDUAL = 0.005
+#: target samples for the distances from the target to the fitted surface
+QUALITY_SAMPLES = 20000
+
+
+@dataclass(frozen=True)
+class Match:
+    """The surface correspondence: the target's surface, each source vertex's place on it,
+    the source triangles that straddle its UV seams, and the figures for the report."""
+
+    target: MeshData  # the target as read
+    surface: Surface  # the target's triangles, in the source's frame
+    target_st: np.ndarray  # (t_target, 3, 2) the target's UVs per triangle corner
+    end: np.ndarray  # (n, 3) each source vertex's place on the target
+    straddles: np.ndarray  # (t,) bool per source triangle
+    figures: dict = field(default_factory=dict)
+
+
+def same_topology(a: MeshData, b: MeshData) -> bool:
+    return (len(a.points) == len(b.points) and np.array_equal(a.face_counts, b.face_counts)
+            and np.array_equal(a.face_indices, b.face_indices))
+
+
+def resolve(mode: str, landmarks: str | None, src: MeshData, tgt: MeshData) -> str:
+    """``auto`` -> ``index`` for one topology without landmarks, else ``surface``."""
+    if mode == "index" and landmarks:
+        raise UsageError("--correspondence index pairs vertex k with vertex k; --landmarks needs --correspondence "
+                         "surface (or auto).")
+    if mode == "auto":
+        return "index" if same_topology(src, tgt) and not landmarks else "surface"
+    if mode == "index":
+        check_same_topology(src, tgt)  # the refusal names both prims (exit 65)
+    return mode
+
+
+def _where(mesh: MeshData) -> str:
+    return f"{quote_path(mesh.layer)} <{mesh.prim_path}>"
+
+
+def _landmarks(path: str, src: MeshData, tgt: MeshData, s_surf: Surface, t_surf: Surface) -> Placed:
+    def to_source_frame(p):
+        return convert_frame(p, tgt.up_axis, tgt.meters_per_unit, src.up_axis, src.meters_per_unit)[0]
+
+    return place(read_landmarks(path), path, s_surf, t_surf, src.prim_path, tgt.prim_path, to_source_frame)
+
+
+def _alignment(s_surf: Surface, t_surf: Surface, placed: Placed | None) -> align.Similarity:
+    if placed is not None and align.spans_plane(placed.source_point, s_surf.diagonal):
+        return align.from_landmarks(placed.source_point, placed.target_point, s_surf, t_surf)
+    return align.automatic(s_surf, t_surf)
+
+
+def _meet_landmarks(end: np.ndarray, tris: np.ndarray, placed: Placed) -> np.ndarray:
+    """Move each landmark's source triangle so that its point lands on its target exactly."""
+    out = end.copy()
+    for k in range(len(placed)):
+        corners = tris[placed.source_tri[k]]
+        now = placed.source_bary[k] @ out[corners]
+        out[corners] += placed.target_point[k] - now
+    return out
+
+
+def _distances(d: np.ndarray, w: np.ndarray, diagonal: float) -> dict:
+    share = d / max(diagonal, TINY)
+    order = np.argsort(share)
+    cum = np.cumsum(w[order]) / max(w.sum(), TINY)
+    def quantile(q: float) -> float:
+        return float(share[order][min(np.searchsorted(cum, q), len(order) - 1)]) if len(order) else 0.0
+
+    return {"mean": float(w @ share / max(w.sum(), TINY)), "p95": quantile(0.95), "p99": quantile(0.99),
+            "max": float(share.max()) if len(share) else 0.0}
+
+
+def measure(end: np.ndarray, fitted: np.ndarray, tris: np.ndarray, target: Surface, hit_tri: np.ndarray) -> dict:
+    """Distances both ways (shares of the target's diagonal), the target's area the fitted and
+    the end surfaces come near, and the triangles the end turns inside out."""
+    diag = target.diagonal
+    ones = np.ones(len(end))
+    fitted_surf, end_surf = Surface(fitted, tris), Surface(end, tris)
+    samples, w = target.samples(QUALITY_SAMPLES, seed=5)
+    to_fitted = fitted_surf.closest(samples).distance
+    to_end = end_surf.closest(samples).distance
+    covered = float(w @ (to_fitted <= POOR_DISTANCE * diag))
+    # a triangle is inverted when its normal at the end faces against the target's where its corners land
+    t_normal = target.normals[hit_tri[tris]].sum(axis=1)
+    inverted = np.einsum("td,td->t", end_surf.normals, t_normal) < 0
+    inverted &= end_surf.areas > 0
+    return {
+        "fitted_to_target": _distances(target.closest(fitted).distance, ones, diag),
+        "target_to_fitted": _distances(to_fitted, w, diag),
+        "target_to_end": _distances(to_end, w, diag),
+        "target_covered": covered,
+        "inverted_triangles": int(inverted.sum()),
+        "inverted_share": float(inverted.mean()) if len(inverted) else 0.0,
+    }
+
+
+def _welded_corners(mesh: MeshData) -> np.ndarray:
+    """(c,) one index per corner, shared by the corners of one vertex with one UV value: the
+    charts of a map authored per corner, without indices, are found from these."""
+    st = mesh.uv.corners()
+    scale = max(float(np.abs(st).max()) if len(st) else 1.0, 1.0)
+    key = np.stack([mesh.face_indices.astype(np.float64), np.round(st[:, 0] / scale * 2 ** 24),
+                    np.round(st[:, 1] / scale * 2 ** 24)], axis=1)
+    return np.unique(key, axis=0, return_inverse=True)[1].ravel()
+
+
+def _wrapped(src: MeshData, tgt: MeshData, end: np.ndarray, hit_tri, hit_bary, target_st):
+    """The target through the source's topology: points ``end``, UVs at the source's corners."""
+    st_vertex = np.einsum("nk,nkd->nd", hit_bary, target_st[hit_tri])  # (n, 2) per source vertex
+    corner_st = st_vertex[src.face_indices]
+    uv = UVSet(name=tgt.uv.name, values=corner_st, corner_index=np.arange(len(corner_st), dtype=np.int64),
+               interpolation="faceVarying")
+    return dataclasses.replace(tgt, points=end, face_counts=src.face_counts, face_indices=src.face_indices, uv=uv,
+                               orientation=src.orientation)
+
+
+def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks: str | None,
+                  progress=None) -> tuple[MeshData, Match]:
+    """The surface correspondence of ``src`` onto ``tgt`` (both in the source's frame):
+    (the wrapped target, the match). Raises ``InputError`` when the match is poor."""
+    started = time.perf_counter()
+    t_tri = triangulate(tgt.face_counts).corners
+    t_surf = Surface(tgt.points, tgt.face_indices[t_tri])
+    vtris = src.face_indices[src_tris]
+    s_surf = Surface(src.points, vtris)
+    placed = _landmarks(landmarks, src, tgt, s_surf, t_surf) if landmarks else None
+    sim = _alignment(s_surf, t_surf, placed)
+    aligned = sim.apply(src.points)
+    lm = None
+    if placed is not None:
+        at = Surface(aligned, vtris).at(placed.source_tri, placed.source_bary)
+        aligned = thin_plate(aligned, at, placed.target_point)
+        lm = (placed.source_tri, placed.source_bary, placed.target_point)
+    fitted, solve = nonrigid(s_surf, aligned, t_surf, lm, progress=progress)
+    hit = t_surf.closest(fitted)
+    end = hit.point
+    if placed is not None:
+        end = _meet_landmarks(end, vtris, placed)
+    target_st = tgt.uv.corners()[t_tri]
+    figures = measure(end, fitted, vtris, t_surf, hit.tri)
+    figures = {"method": "surface", "alignment": sim.figures(), **solve, **figures}
+    if placed is not None:
+        residual = np.linalg.norm(Surface(end, vtris).at(placed.source_tri, placed.source_bary) - placed.target_point,
+                                  axis=1) / max(t_surf.diagonal, TINY)
+        figures["landmarks"] = [{"name": n, "residual": float(r), "snapped": [float(v) for v in s]}
+                                for n, r, s in zip(placed.names, residual, placed.snapped / max(t_surf.diagonal, TINY))]
+    uncovered = 1.0 - figures["target_covered"]
+    if uncovered > POOR_AREA:
+        hint = ("give landmarks (--landmarks FILE.json) on the feature parts" if placed is None
+                else "add landmarks where the shapes differ most")
+        raise InputError(f"{_where(src)} does not match {_where(tgt)} well enough: {uncovered:.0%} of the target's "
+                         f"area lies farther than {POOR_DISTANCE:.0%} of its diagonal from the fitted source (at most "
+                         f"{POOR_AREA:.0%} may); mean distance {figures['target_to_fitted']['mean']:.2%}, alignment "
+                         f"residual {sim.residual:.2%}; {hint}.")
+    labels = islands(_welded_corners(tgt)[t_tri])[1]
+    corner_island = labels[hit.tri][vtris]
+    straddles = ~((corner_island[:, 0] == corner_island[:, 1]) & (corner_island[:, 1] == corner_island[:, 2]))
+    figures["straddling_triangles"] = int(straddles.sum())
+    figures["time_s"] = round(time.perf_counter() - started, 3)
+    wrapped = _wrapped(src, tgt, end, hit.tri, hit.bary, target_st)
+    match = Match(target=tgt, surface=t_surf, target_st=target_st, end=end, straddles=straddles, figures=figures)
+    return wrapped, match

@@ -1,0 +1,127 @@
+"""A triangle mesh to query: closest points with their triangle and barycentrics, areas,
+normals, and area-weighted samples. libigl's AABB tree (its MPL-2.0 core only: never
+``igl.copyleft`` or ``igl.triangle``) answers the closest-point queries."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import igl
+import numpy as np
+
+from ..tolerances import SINGULAR_GRAM, TINY
+
+
+@dataclass(frozen=True)
+class Hit:
+    """Closest points: (q,) distances, (q,) triangles, (q, 3) barycentrics, (q, 3) points."""
+
+    distance: np.ndarray
+    tri: np.ndarray
+    bary: np.ndarray
+    point: np.ndarray
+
+
+class Surface:
+    """``points`` (n, 3) float64 and ``tris`` (t, 3) int64 vertex indices."""
+
+    def __init__(self, points: np.ndarray, tris: np.ndarray):
+        self.points = np.ascontiguousarray(points, dtype=np.float64)
+        self.tris = np.ascontiguousarray(tris, dtype=np.int64)
+        p = self.points[self.tris]
+        cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        twice = np.linalg.norm(cross, axis=1)
+        self.areas = 0.5 * twice
+        self.normals = cross / np.maximum(twice, TINY)[:, None]
+        used = self.points[np.unique(self.tris)] if len(self.tris) else self.points
+        self.diagonal = float(np.linalg.norm(used.max(axis=0) - used.min(axis=0))) if len(used) else 0.0
+        self._tree = None
+        self._rim = None
+
+    @property
+    def area(self) -> float:
+        return float(self.areas.sum())
+
+    def centroid(self) -> np.ndarray:
+        """The area-weighted centroid of the surface."""
+        c = self.points[self.tris].mean(axis=1)
+        return (c * self.areas[:, None]).sum(axis=0) / max(self.area, TINY)
+
+    def vertex_normals(self) -> np.ndarray:
+        """(n, 3) area-weighted vertex normals (zero at a vertex no triangle uses)."""
+        out = np.zeros_like(self.points)
+        weighted = self.normals * self.areas[:, None]
+        for k in range(3):
+            np.add.at(out, self.tris[:, k], weighted)
+        return out / np.maximum(np.linalg.norm(out, axis=1), TINY)[:, None]
+
+    def rim(self) -> np.ndarray:
+        """(t, 3) bool: the edge of each triangle opposite corner k is on the boundary (one
+        triangle has it: an open mesh's rim)."""
+        if self._rim is None:
+            e = np.sort(np.concatenate([self.tris[:, [1, 2]], self.tris[:, [2, 0]], self.tris[:, [0, 1]]]), axis=1)
+            _u, inv, counts = np.unique(e, axis=0, return_inverse=True, return_counts=True)
+            self._rim = (counts[inv.ravel()] == 1).reshape(3, -1).T.copy()
+        return self._rim
+
+    def on_rim(self, hit: Hit) -> np.ndarray:
+        """Closest points on the boundary (an open mesh's rim)."""
+        rim = self.rim()
+        if not rim.any():
+            return np.zeros(len(hit.tri), dtype=bool)
+        low = np.argmin(hit.bary, axis=1)
+        on_edge = hit.bary[np.arange(len(low)), low] < 1e-9
+        return on_edge & rim[hit.tri, low]
+
+    def closest(self, queries: np.ndarray) -> Hit:
+        """The closest point of the surface to each query."""
+        q = np.ascontiguousarray(queries, dtype=np.float64).reshape(-1, 3)
+        if self._tree is None:
+            self._tree = igl.AABB()
+            self._tree.init(self.points, self.tris)
+        if len(q) == 0:
+            return Hit(np.zeros(0), np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
+        d2, tri, point = self._tree.squared_distance(self.points, self.tris, q)
+        return Hit(np.sqrt(np.maximum(d2, 0.0)), tri.astype(np.int64), self.barycentrics(tri, point), point)
+
+    def barycentrics(self, tri: np.ndarray, point: np.ndarray) -> np.ndarray:
+        """(q, 3) barycentrics of points on triangles ``tri`` (clamped, summing to 1; a
+        degenerate triangle gives its first corner)."""
+        p = self.points[self.tris[tri]]
+        e0, e1, v = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], point - p[:, 0]
+        d00, d01, d11 = (e0 * e0).sum(1), (e0 * e1).sum(1), (e1 * e1).sum(1)
+        d20, d21 = (v * e0).sum(1), (v * e1).sum(1)
+        den = d00 * d11 - d01 * d01
+        ok = np.abs(den) > SINGULAR_GRAM * np.maximum(d00 * d11, TINY)
+        safe = np.where(ok, den, 1.0)
+        b1 = np.where(ok, (d11 * d20 - d01 * d21) / safe, 0.0)
+        b2 = np.where(ok, (d00 * d21 - d01 * d20) / safe, 0.0)
+        bary = np.clip(np.stack([1.0 - b1 - b2, b1, b2], axis=1), 0.0, 1.0)
+        return bary / np.maximum(bary.sum(axis=1, keepdims=True), TINY)
+
+    def at(self, tri: np.ndarray, bary: np.ndarray, points: np.ndarray | None = None) -> np.ndarray:
+        """(q, 3) the points at (triangle, barycentrics), on ``points`` (default: this
+        surface's own)."""
+        pts = self.points if points is None else points
+        return np.einsum("qk,qkd->qd", bary, pts[self.tris[tri]])
+
+    def samples(self, count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """(points (m, 3), weights (m,) summing to 1): every vertex and, on a coarse surface,
+        random area-weighted points besides (``count`` in all at least), for distances that
+        speak for the whole area."""
+        weights = np.zeros(len(self.points))
+        for k in range(3):
+            np.add.at(weights, self.tris[:, k], self.areas / 3.0)
+        used = weights > 0
+        pts, w = self.points[used], weights[used]
+        extra = count - len(pts)
+        if extra > 0 and self.area > 0:
+            rng = np.random.default_rng(seed)
+            tri = rng.choice(len(self.tris), size=extra, p=self.areas / self.area)
+            r1, r2 = np.sqrt(rng.random(extra)), rng.random(extra)
+            bary = np.stack([1 - r1, r1 * (1 - r2), r1 * r2], axis=1)
+            pts = np.concatenate([pts, self.at(tri, bary)])
+            w = np.concatenate([w, np.full(extra, self.area / extra)])  # the vertices' and the samples' halves
+            w[: used.sum()] *= 0.5
+            w[used.sum():] *= 0.5
+        return pts, w / max(w.sum(), TINY)
