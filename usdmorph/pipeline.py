@@ -40,7 +40,7 @@ from .warp.resample import set_threads, warp_texture
 from .warp.seams import find_seams
 from .warp.transfer import Straddles, normal_turns, straddle_texels
 from .write import commit, digest, schema
-from .write.plan import rel, stage_plan
+from .write.plan import correspondence_attributes, rel, stage_plan
 from .write.textures import write_textures
 from .write.usd_write import write_stage
 from .write.verify import verify_staged
@@ -370,6 +370,8 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
             write_textures(staging, textures, warped.colour, sources, warped.extra, shared.grid, shared.size, exr)
             textures = replace(textures, folder=staging.seal_textures())
             plan = stage_plan(output, src, inputs.target, shared.uv, textures, o, warped.extra, shape.samples)
+            if inputs.match is not None:
+                plan.provenance.update(correspondence_attributes(inputs.match.figures))
             read = digest.files_read(src, inputs.target, run.scratch, o.match.landmarks)
             job_digest = digest.job_digest(read, o)
             out_dir = os.path.dirname(os.path.abspath(output))

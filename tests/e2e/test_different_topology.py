@@ -13,6 +13,7 @@ from pxr import Usd, UsdGeom
 
 from tests.helpers.fidelity import psnr
 from tests.helpers.pairs import write_pair
+from tests.helpers.stage_checks import materialx_errors, shader_default_errors, validation_errors
 from usdmorph.cli import main
 from usdmorph.correspond.surface import Surface
 from usdmorph.read.image_read import read_texture
@@ -43,6 +44,16 @@ def test_it_morphs_and_each_end_is_where_it_belongs(pair):
     assert err.mean() <= 0.01 and np.percentile(err, 95) <= 0.03
     # the output keeps the source's topology
     assert len(mesh.GetFaceVertexCountsAttr().Get()) == len(pair["src"][2])
+    assert validation_errors(stage) == [] and materialx_errors(stage) == [] and shader_default_errors(stage) == []
+
+
+def test_texture_morph_api_records_the_correspondence(pair):
+    stage = Usd.Stage.Open(pair["out"])
+    prim = next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))
+    assert prim.GetAttribute("usdmorph:correspondence:method").Get() == "surface"
+    assert prim.GetAttribute("usdmorph:correspondence:alignment").Get() == "automatic"
+    c = pair["report"]["correspondence"]
+    assert abs(prim.GetAttribute("usdmorph:correspondence:targetToEndMean").Get() - c["target_to_end"]["mean"]) < 1e-6
 
 
 def test_the_targets_texture_arrives_through_the_truth(pair):

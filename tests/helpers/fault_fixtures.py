@@ -161,6 +161,10 @@ def _same_uvs(f):
     f["uv_values"] = np.zeros_like(f["uv_values"]) + 0.5
 
 
+#: the topology refusals are --correspondence index's (auto morphs two topologies by their surfaces)
+INDEX = ["--correspondence", "index"]
+
+
 def cases() -> list[Case]:
     c: list[Case] = []
     add = c.append
@@ -213,8 +217,9 @@ def cases() -> list[Case]:
     add(Case("U31 deep nesting", _bytes_case("deep.usda", b'#usda 1.0\ndef Mesh "M" {\n double3 a = ' + b"(" * 100_000 + b"1" + b")" * 100_000 + b"\n}\n",
                                              ["did not finish within 3 s"]), 65, extra=["--read-timeout", "3"]))
     add(Case("U34 point counts differ", _mesh_case(lambda f: f.update(points=np.vstack([f["points"], [[9, 9, 9]]]), uv_values=np.vstack([f["uv_values"], [[0.1, 0.1]]])),
-                                                   ["b.usda", "17 points", "16 points"]), 65))
-    add(Case("U34 indices differ", _mesh_case(lambda f: f.update(indices=np.roll(f["indices"], 1)), ["b.usda", "face 0 is"]), 65))
+                                                   ["b.usda", "17 points", "16 points"]), 65, extra=INDEX))
+    add(Case("U34 indices differ", _mesh_case(lambda f: f.update(indices=np.roll(f["indices"], 1)), ["b.usda", "face 0 is"]), 65,
+             extra=INDEX))
     add(Case("metersPerUnit zero", _source_case(lambda s: _edit(s, "metersPerUnit = 1", "metersPerUnit = 0"), ["metersPerUnit 0"]), 65))
     add(Case("upAxis X", _source_case(lambda s: _edit(s, 'upAxis = "Y"', 'upAxis = "X"'), ["upAxis"]), 65))
     # --- UVs (V) ---------------------------------------------------------------------------

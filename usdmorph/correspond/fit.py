@@ -27,17 +27,21 @@ from .surface import Surface
 #: proxy nodes the fit solves for (a source with fewer vertices uses each)
 PROXY_NODES = 2500
 #: stiffness weights from stiff to soft (the coordinates are scaled to a unit diagonal)
-STIFFNESS = (50.0, 20.0, 8.0, 3.0, 1.5, 0.8)
+STIFFNESS = (50.0, 20.0, 8.0, 3.0, 1.5, 0.8, 0.4, 0.2)
 #: solves at most per stiffness, and the change (share of the diagonal) that ends them early
-STEPS = 3
+STEPS = 4
 CONVERGED = 5e-4
 #: weight of a landmark against one closest-point pair, and of the target's pull per sample
 LANDMARK_WEIGHT = 30.0
 PULL_WEIGHT = 0.5
 #: closest points farther than this share of the diagonal (at the stiffest, falling to the
 #: last at the softest) or whose normals turn more than ``NORMAL_DOT`` apart are rejected
-REJECT_FAR = (0.2, 0.05)
-NORMAL_DOT = 0.2
+REJECT_FAR = (0.3, 0.1)
+NORMAL_DOT = 0.0
+#: the annealing stops once the proxy lies this close to the target (mean, share of the
+#: diagonal) with at most this share of its closest points rejected
+FITTED_DISTANCE = 0.002
+FITTED_REJECTED = 0.02
 #: the homogeneous coordinate's weight in the stiffness (Amberg's gamma)
 GAMMA = 1.0
 #: nodes blended per vertex, and the blend's radius in proxy cells
@@ -184,6 +188,10 @@ def nonrigid(source: Surface, aligned: np.ndarray, target: Surface, landmarks: t
             x = new
             if change < CONVERGED:
                 break
+        # soften only while the fit needs it: a soft fit of a surface already reached slides along it
+        reached = tgt.closest(d @ x).distance
+        if rejected <= FITTED_REJECTED and float(np.mean(reached)) <= FITTED_DISTANCE:
+            break
     idx, w_s = _spread_weights(pts, vnorm, labels, nodes, node_n, cell)
     fitted = _rows(pts, idx, w_s, n_nodes) @ x
     figures = {"proxy_nodes": n_nodes, "iterations": iterations, "rejected_share": round(rejected, 4)}

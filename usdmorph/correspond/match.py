@@ -109,7 +109,7 @@ def _distances(d: np.ndarray, w: np.ndarray, diagonal: float) -> dict:
             "max": float(share.max()) if len(share) else 0.0}
 
 
-def measure(end: np.ndarray, fitted: np.ndarray, tris: np.ndarray, target: Surface, hit_tri: np.ndarray) -> dict:
+def measure(end: np.ndarray, fitted: np.ndarray, tris: np.ndarray, target: Surface) -> dict:
     """Distances both ways (shares of the target's diagonal), the target's area the fitted and
     the end surfaces come near, and the triangles the end turns inside out."""
     diag = target.diagonal
@@ -119,10 +119,11 @@ def measure(end: np.ndarray, fitted: np.ndarray, tris: np.ndarray, target: Surfa
     to_fitted = fitted_surf.closest(samples).distance
     to_end = end_surf.closest(samples).distance
     covered = float(w @ (to_fitted <= POOR_DISTANCE * diag))
-    # a triangle is inverted when its normal at the end faces against the target's where its corners land
-    t_normal = target.normals[hit_tri[tris]].sum(axis=1)
-    inverted = np.einsum("td,td->t", end_surf.normals, t_normal) < 0
-    inverted &= end_surf.areas > 0
+    # a triangle is inverted when the projection onto the target turns it over: its normal at the
+    # end faces against its normal on the fitted surface (a smooth bend of the source, which
+    # keeps the source's own orientation, whichever way the target's faces are wound)
+    inverted = np.einsum("td,td->t", end_surf.normals, fitted_surf.normals) < 0
+    inverted &= (end_surf.areas > 0) & (fitted_surf.areas > 0)
     return {
         "fitted_to_target": _distances(target.closest(fitted).distance, ones, diag),
         "target_to_fitted": _distances(to_fitted, w, diag),
@@ -176,7 +177,7 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
     if placed is not None:
         end = _meet_landmarks(end, vtris, placed)
     target_st = tgt.uv.corners()[t_tri]
-    figures = measure(end, fitted, vtris, t_surf, hit.tri)
+    figures = measure(end, fitted, vtris, t_surf)
     figures = {"method": "surface", "alignment": sim.figures(), **solve, **figures}
     if placed is not None:
         residual = np.linalg.norm(Surface(end, vtris).at(placed.source_tri, placed.source_bary) - placed.target_point,

@@ -120,6 +120,7 @@ def stage_plan(output: str, src, tgt, shared, textures: TextureSet, options, ext
         "usdmorph:uv:rotationDegrees": float(round(shared.rotation_degrees, 6)),
         "usdmorph:uv:flippedTriangles": int(shared.flipped),
         **quality_attributes(shared.quality),
+        **correspondence_attributes(None),  # index; the pipeline adds a surface correspondence's figures
         "usdmorph:version": __version__,
     }
     start, end = anim.frames
@@ -178,6 +179,23 @@ def quality_attributes(q: dict) -> dict:
         "usdmorph:uv:target:densityRetained": q["inputs"]["target"]["texel_density_retained"]["mean"],
     }
     return {k: (float(v) if isinstance(v, float) else v) for k, v in values.items() if v is not None}
+
+
+def correspondence_attributes(figures: dict | None) -> dict:
+    """A surface correspondence's method and main figures as TextureMorphAPI attributes."""
+    if not figures:
+        return {"usdmorph:correspondence:method": "index", "usdmorph:correspondence:alignment": "none"}
+    residuals = [lm["residual"] for lm in figures.get("landmarks", ())]
+    return {
+        "usdmorph:correspondence:method": "surface",
+        "usdmorph:correspondence:alignment": figures["alignment"]["method"],
+        "usdmorph:correspondence:landmarks": len(residuals),
+        "usdmorph:correspondence:landmarkResidualMax": float(max(residuals, default=0.0)),
+        "usdmorph:correspondence:targetToEndMean": float(figures["target_to_end"]["mean"]),
+        "usdmorph:correspondence:targetToEndP95": float(figures["target_to_end"]["p95"]),
+        "usdmorph:correspondence:targetCovered": float(min(figures["target_covered"], 1.0)),
+        "usdmorph:correspondence:invertedShare": float(figures["inverted_share"]),
+    }
 
 
 def prim_name(stem: str) -> str:
