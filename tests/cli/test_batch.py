@@ -253,3 +253,35 @@ def test_any_json_manifest_gives_rows_or_one_clear_error(tmp_path_factory, rows)
         assert "\n" not in exc.message and str(path) in exc.message
         return
     assert parsed and all(r.output and r.source and r.target for r in parsed)
+
+
+def test_a_row_may_give_landmarks_and_the_digest_hashes_their_content(tmp_path):
+    import dataclasses
+
+    from tests.helpers.pairs import pair_meshes
+    from tests.unit.test_correspond import _mesh
+    from usdmorph.model import TextureRef
+    from usdmorph.options import MorphOptions
+    from usdmorph.write.digest import files_read, job_digest
+
+    manifest = tmp_path / "m.json"
+    manifest.write_text(json.dumps([{"source": "a.usda", "target": "b.usda", "output": "o.usdc",
+                                     "landmarks": "lm/pairs.json", "correspondence": "surface"}]))
+    (row,) = read_manifest(str(manifest))
+    assert row.args[row.args.index("--landmarks") + 1] == str(tmp_path / "lm" / "pairs.json")  # the manifest's folder
+    assert row.args[row.args.index("--correspondence") + 1] == "surface"
+    layer, texture = tmp_path / "a.usda", tmp_path / "a.png"
+    layer.write_text("#usda 1.0\n")
+    texture.write_bytes(b"png")
+    source, _t, _truth = pair_meshes(rings=4, levels=1)
+    mesh = dataclasses.replace(_mesh(source[1], source[2], source[3], layer=str(layer)),
+                               texture=TextureRef(resolved=str(texture), authored="a.png", origin="test"))
+    pairs = tmp_path / "pairs.json"
+    digests = []
+    for content in ('{"landmarks": [{"name": "a", "source": {"vertex": 1}, "target": {"vertex": 2}}]}',
+                    '{"landmarks": [{"name": "a", "source": {"vertex": 1}, "target": {"vertex": 3}}]}'):
+        pairs.write_text(content)
+        read = files_read(mesh, mesh, str(tmp_path / "scratch"), str(pairs))
+        assert read == [str(layer), str(texture), str(pairs)]
+        digests.append(job_digest(read, MorphOptions.from_flat(landmarks=str(pairs))))
+    assert digests[0] != digests[1]
