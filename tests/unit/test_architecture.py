@@ -33,7 +33,7 @@ ROOMS = {
     "OpenEXR": ("read/image_", "write/image_"),
     "numba": ("raster.py", "uv/arap.py", "uv/injectivity.py", "warp/"),
     "xatlas": ("uv/packing.py",),
-    "igl": ("correspond/surface.py",),
+    "igl": ("correspond/surface.py", "uv/untangle.py"),
     "mitsuba": ("preview/render.py",),
     "drjit": ("preview/render.py",),
     "distributed": ("farm/batch.py",),

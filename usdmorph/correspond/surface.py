@@ -6,7 +6,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import igl
 import numpy as np
 
 from ..tolerances import SINGULAR_GRAM, TINY
@@ -77,6 +76,8 @@ class Surface:
         """The closest point of the surface to each query."""
         q = np.ascontiguousarray(queries, dtype=np.float64).reshape(-1, 3)
         if self._tree is None:
+            import igl  # loaded only by a surface correspondence (0.4 s)
+
             self._tree = igl.AABB()
             self._tree.init(self.points, self.tris)
         if len(q) == 0:

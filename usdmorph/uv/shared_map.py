@@ -25,6 +25,7 @@ from .charts import align_charts, chart_labels, chart_orientation
 from .injectivity import boundary_edges, chart_faults, repair_chart
 from .packing import chart_shares, pack
 from .rotate import build_shared_uv, estimate_rotation, shared_corner_index, weld
+from .untangle import fit_onto, untangle
 
 log = logging.getLogger("usdmorph")
 
@@ -130,6 +131,9 @@ def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np
             repairs.append({"chart": int(c), "triangles": len(tri_ids), "start": ("source", "target")[better[c]],
                             "step": round(float(step), 4), "rounds": int(rounds)})
         log.info("repaired %d of %d charts that folded or overlapped after the interpolation", len(repairs), count)
+    value_points = np.zeros((k, 3))
+    value_points[corner_index] = points_src[face_indices]
+    untangled = _untangle(values, tri_values, labels, count, edges, edge_chart, faults, value_points)
 
     src_area = np.bincount(labels, weights=np.abs(signed_areas(source.values[pairs[:, 0]][tri_values])), minlength=count)
     tgt_area = np.bincount(labels, weights=np.abs(signed_areas(t_vals[tri_values])), minlength=count)
@@ -156,6 +160,7 @@ def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np
         "mirrored_charts": int(align.mirrored.sum()),
         # the repairs, the smallest steps (the most held back) first, at most 20 listed
         "repaired_charts": {"count": len(repairs), "charts": sorted(repairs, key=lambda r: r["step"])[:20]},
+        "untangled_charts": untangled,
         "packed_pieces": packed.pieces,
         "boxed_pieces": packed.boxed_pieces,
         "parked_triangles": packed.parked_triangles,
@@ -165,6 +170,42 @@ def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np
         "boundary_crossings": int(final.crossings.sum()),
     }
     return shared, facts
+
+
+def _untangle(values, tri_values, labels, count, edges, edge_chart, faults, value_points) -> int:
+    """Where the whole map still has more folds, degenerate triangles or boundary crossings
+    than the better input map (each input bad in another chart), lay the charts that carry
+    them out afresh, locally injective (``untangle``), most faults first, until it has no more.
+    Changes ``values`` in place; returns how many charts it laid out."""
+    now = chart_faults(values, tri_values, labels, count, edges, edge_chart)
+
+    def totals(f):
+        return np.array([f.flipped.sum(), f.degenerate.sum(), f.crossings.sum()])
+
+    best = np.minimum(totals(faults["source"]), totals(faults["target"]))
+    if np.all(totals(now) <= best):
+        return 0
+    order = np.argsort(labels, kind="stable")
+    bounds = np.searchsorted(labels[order], np.arange(count + 1))
+    per_chart = now.flipped + now.degenerate + now.crossings
+    done = 0
+    for c in np.argsort(-per_chart, kind="stable"):
+        if per_chart[c] == 0 or np.all(totals(now) <= best):
+            break
+        vals, local = np.unique(tri_values[order[bounds[c]:bounds[c + 1]]], return_inverse=True)
+        local = local.reshape(-1, 3)
+        layout = untangle(value_points[vals], local)
+        if layout is None:
+            continue
+        trial = values.copy()
+        trial[vals] = fit_onto(layout, local, values[vals])
+        after = chart_faults(trial, tri_values, labels, count, edges, edge_chart)
+        if after.flipped[c] + after.degenerate[c] + after.crossings[c] == 0:
+            values[vals] = trial[vals]
+            now, done = after, done + 1
+    if done:
+        log.info("laid out %d charts afresh (locally injective): each input map was bad in them in another way", done)
+    return done
 
 
 def faults_of(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation, labels: np.ndarray, count: int):
