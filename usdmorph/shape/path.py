@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ..tolerances import ZERO_LENGTH
@@ -63,8 +64,8 @@ def face_adjacency(tris: np.ndarray):
 
 def _consistent_branches(rotvec: np.ndarray, tris: np.ndarray) -> np.ndarray:
     """Rotation vectors r + 2 pi k r/|r| (k in -2..2) chosen so that neighbours differ least:
-    a breadth-first walk from the least-turned face of each connected piece, one level of the
-    walk at a time (each face against the face it was reached from)."""
+    a breadth-first walk from the least-turned face of each connected piece, each face against
+    the face it was reached from (``_walk_branches``)."""
     from scipy.sparse.csgraph import breadth_first_order, connected_components
 
     angle = np.linalg.norm(rotvec, axis=1)
@@ -72,21 +73,31 @@ def _consistent_branches(rotvec: np.ndarray, tris: np.ndarray) -> np.ndarray:
     out = rotvec.copy()
     graph = face_adjacency(tris)
     count, labels = connected_components(graph, directed=False)
-    shifts = 2 * np.pi * np.arange(-2, 3)
     for piece in range(count):
         members = np.nonzero(labels == piece)[0]
         root = int(members[np.argmin(angle[members])])
         order, parent = breadth_first_order(graph, root, directed=False, return_predecessors=True)
-        depth = np.zeros(len(rotvec), dtype=np.int64)
-        for f in order[1:]:  # in walk order, each face's parent already has its depth
-            depth[f] = depth[parent[f]] + 1
-        reached = order[1:]
-        for level in range(1, int(depth[reached].max(initial=0)) + 1):
-            faces = reached[depth[reached] == level]
-            options = rotvec[faces][:, None, :] + shifts[None, :, None] * axis[faces][:, None, :]
-            best = np.argmin(np.linalg.norm(options - out[parent[faces]][:, None, :], axis=2), axis=1)
-            out[faces] = options[np.arange(len(faces)), best]
+        _walk_branches(order.astype(np.int64), parent.astype(np.int64), rotvec, axis, out)
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _walk_branches(order, parent, rotvec, axis, out):
+    """In breadth-first order (each face after the face it was reached from): the branch
+    r + 2 pi k r/|r|, k in -2..2, nearest its parent's chosen one."""
+    for n in range(1, len(order)):
+        f, p = order[n], parent[order[n]]
+        best, best_d = 0.0, np.inf
+        for k in range(-2, 3):
+            shift = 2.0 * np.pi * k
+            d = 0.0
+            for i in range(3):
+                diff = rotvec[f, i] + shift * axis[f, i] - out[p, i]
+                d += diff * diff
+            if d < best_d:
+                best, best_d = shift, d
+        for i in range(3):
+            out[f, i] = rotvec[f, i] + best * axis[f, i]
 
 
 def face_deformation(source: np.ndarray, target: np.ndarray, tris: np.ndarray) -> FaceDeformation:
@@ -94,7 +105,12 @@ def face_deformation(source: np.ndarray, target: np.ndarray, tris: np.ndarray) -
     from scipy.spatial.transform import Rotation
 
     es, et = face_frames(source, tris), face_frames(target, tris)
-    j = np.einsum("tij,tjk->tik", et, np.linalg.pinv(es))
+    det_s = np.linalg.det(es)
+    regular = np.abs(det_s) > ZERO_LENGTH * np.maximum(np.abs(es).max(axis=(1, 2)) ** 3, ZERO_LENGTH)
+    inv = np.empty_like(es)
+    inv[regular] = np.linalg.inv(es[regular])
+    inv[~regular] = np.linalg.pinv(es[~regular])  # a face of no area: the least-squares frame
+    j = np.einsum("tij,tjk->tik", et, inv)
     u, s, vt = np.linalg.svd(j)
     det = np.linalg.det(j)
     flip = np.linalg.det(u @ vt) < 0  # a reflection: take the nearest rotation and a negative stretch
@@ -108,12 +124,50 @@ def face_deformation(source: np.ndarray, target: np.ndarray, tris: np.ndarray) -
 
 
 def _jacobians(d: FaceDeformation, t: float) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
+    """(t, 3, 3) each face's J(t) = exp(t log R) exp(t log S)."""
+    out = np.empty((len(d.rotvec), 3, 3))
+    _face_jacobians(d.rotvec, d.stretch_axes, d.log_sigma, float(t), out)
+    return out
 
-    r = Rotation.from_rotvec(t * d.rotvec).as_matrix()
-    v = d.stretch_axes
-    stretch = (v * np.exp(t * d.log_sigma)[:, None, :]) @ np.transpose(v, (0, 2, 1))
-    return r @ stretch
+
+@numba.njit(cache=True, nogil=True)
+def _scatter_edges(jac, edges, tail, head, weight, out):
+    """out[head] += w J e and out[tail] -= w J e for every face's three edges e (in order)."""
+    for f in range(len(jac)):
+        for k in range(3):
+            m = 3 * f + k
+            w = weight[m]
+            for i in range(3):
+                v = w * (jac[f, i, 0] * edges[f, k, 0] + jac[f, i, 1] * edges[f, k, 1] + jac[f, i, 2] * edges[f, k, 2])
+                out[head[m], i] += v
+                out[tail[m], i] -= v
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _face_jacobians(rotvec, axes, log_sigma, t, out):
+    """Per face: R(t) by Rodrigues' formula from t * rotvec, S(t) = V diag(exp(t log sigma)) V^T,
+    J = R S; one compiled pass (the frames' hot path)."""
+    for f in numba.prange(len(rotvec)):
+        x, y, z = t * rotvec[f, 0], t * rotvec[f, 1], t * rotvec[f, 2]
+        angle = np.sqrt(x * x + y * y + z * z)
+        if angle > 1e-12:
+            kx, ky, kz = x / angle, y / angle, z / angle
+            c, sn = np.cos(angle), np.sin(angle)
+        else:
+            kx, ky, kz, c, sn = 0.0, 0.0, 0.0, 1.0, 0.0
+        oc = 1.0 - c
+        r00, r01, r02 = c + kx * kx * oc, kx * ky * oc - kz * sn, kx * kz * oc + ky * sn
+        r10, r11, r12 = ky * kx * oc + kz * sn, c + ky * ky * oc, ky * kz * oc - kx * sn
+        r20, r21, r22 = kz * kx * oc - ky * sn, kz * ky * oc + kx * sn, c + kz * kz * oc
+        e0, e1, e2 = np.exp(t * log_sigma[f, 0]), np.exp(t * log_sigma[f, 1]), np.exp(t * log_sigma[f, 2])
+        for j in range(3):
+            # column j of S = sum_k e_k v_k v_k[j]
+            s0 = e0 * axes[f, 0, 0] * axes[f, j, 0] + e1 * axes[f, 0, 1] * axes[f, j, 1] + e2 * axes[f, 0, 2] * axes[f, j, 2]
+            s1 = e0 * axes[f, 1, 0] * axes[f, j, 0] + e1 * axes[f, 1, 1] * axes[f, j, 1] + e2 * axes[f, 1, 2] * axes[f, j, 2]
+            s2 = e0 * axes[f, 2, 0] * axes[f, j, 0] + e1 * axes[f, 2, 1] * axes[f, j, 1] + e2 * axes[f, 2, 2] * axes[f, j, 2]
+            out[f, 0, j] = r00 * s0 + r01 * s1 + r02 * s2
+            out[f, 1, j] = r10 * s0 + r11 * s1 + r12 * s2
+            out[f, 2, j] = r20 * s0 + r21 * s1 + r22 * s2
 
 
 class ArapPath:
@@ -140,16 +194,15 @@ class ArapPath:
         cols = np.concatenate([self.tail, self.head, self.head, self.tail])
         vals = np.concatenate([w, w, -w, -w])
         lap = coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsc()
-        # the right-hand side's scatter: +w g at each edge's head, -w g at its tail
-        m = len(self.tail)
-        self.scatter = coo_matrix((np.r_[w, -w], (np.r_[self.head, self.tail], np.r_[np.arange(m), np.arange(m)])),
-                                  shape=(n, m)).tocsr()
+        self.edge_weight = w  # the right-hand side: +w J e at each edge's head, -w J e at its tail
         self.used = np.unique(self.tris)
         self.pinned = int(self.used[0])
         keep = np.setdiff1d(self.used, [self.pinned])
         self.free = keep
         self.unused = np.setdiff1d(np.arange(n), self.used)
-        self.solver = splu(lap[keep][:, keep].tocsc()) if len(keep) else None
+        # symmetric positive definite: a symmetric ordering keeps half the fill of the default
+        self.solver = (splu(lap[keep][:, keep].tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                            options={"SymmetricMode": True}) if len(keep) else None)
 
     def samples(self, start: float, end: float, threads: int = 0) -> list:
         """[(time, points)] at every frame of the range. The frames are independent once the
@@ -171,9 +224,9 @@ class ArapPath:
         if t >= 1.0:
             return self.target.copy()
         j = _jacobians(self.deformation, t)
-        g = (self.edges @ np.transpose(j, (0, 2, 1))).reshape(-1, 3)  # wanted edge vectors, head - tail
         n = len(self.source)
-        b = self.scatter @ g
+        b = np.zeros((n, 3))
+        _scatter_edges(j, self.edges, self.tail, self.head, self.edge_weight, b)  # +w J e at heads, -w at tails
         x = np.zeros((n, 3))
         if self.solver is not None:
             x[self.free] = self.solver.solve(b[self.free])
