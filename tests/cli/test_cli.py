@@ -97,6 +97,9 @@ def test_output_equal_to_an_input_is_refused(tmp_path, samples, capsys):
         (["--fallback-keys", "1"], 64, ["at least 2"]),
         (["--texture-size", "0"], 64, ["--texture-size"]),
         (["--bogus"], 64, []),
+        (["--path-tolerance", "0.5"], 64, ["--path-tolerance 0.5", "[0, 0.1]"]),
+        (["--path-tolerance=-1e-3"], 64, ["--path-tolerance -0.001", "[0, 0.1]"]),
+        (["--landmarks", "/nonexistent/pairs.json"], 66, ["/nonexistent/pairs.json", "does not exist"]),
     ],
 )
 def test_bad_options_and_inputs_give_one_line_errors_and_write_nothing(tmp_path, samples, capsys, args, expected, needles):

@@ -421,3 +421,35 @@ def test_the_blendshape_encoding_plays_the_same_path_in_usdskel(tmp_path, interp
         want = np.asarray(ref_points.Get(Usd.TimeCode(f)), dtype=np.float64)
         got = np.asarray(mesh.GetPointsAttr().Get(Usd.TimeCode(f)), dtype=np.float64)
         assert np.abs(got - want).max() <= 1e-5 * diagonal, f
+
+
+def test_an_input_bound_to_usdskel_is_read_as_its_points_and_said_so(tmp_path, caplog):
+    """A blend-shape morph fed back in (its mesh under a SkelRoot, bound to a skeleton and
+    blend shapes) as the source of another blend-shape morph: kept, read as its own points,
+    with a warning that its skinning is not carried; the new stage validates."""
+    import logging
+
+    from builders import write_mesh_layer, write_texture
+    from pxr import UsdGeom, UsdSkel
+    from shapes import bar, cell_uvs, twist
+    from stage_checks import validation_errors
+
+    import usdmorph
+
+    points, tris = bar(n_long=6, n_side=2)
+    tex = write_texture(str(tmp_path / "t.png"), np.full((8, 8, 3), 0.5, np.float32))
+    uv = cell_uvs(len(tris))
+    counts = np.full(len(tris), 3)
+    s, t = (write_mesh_layer(str(tmp_path / f"{n}.usda"), p, counts, tris.ravel(), uv, np.arange(len(uv)), "faceVarying",
+                             tex, root=n.upper()) for n, p in (("s", points), ("t", twist(points, 90.0))))
+    skinned = str(tmp_path / "skinned.usda")
+    usdmorph.morph(s, t, skinned, encoding="blendshape", frames="1:8", texture_size=16)
+    with caplog.at_level(logging.WARNING, logger="usdmorph"):
+        again = usdmorph.morph(skinned, t, str(tmp_path / "again.usda"), encoding="blendshape", frames="1:8",
+                               texture_size=16)
+    said = [r.getMessage() for r in caplog.records if "UsdSkel" in r.getMessage()]
+    assert said and "skinned.usda" in said[0] and "not evaluated or carried" in said[0]
+    stage = Usd.Stage.Open(again.output)
+    assert stage.GetDefaultPrim().IsA(UsdSkel.Root) and validation_errors(stage) == []
+    mesh = UsdGeom.Mesh(next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)))
+    assert np.allclose(np.asarray(mesh.GetPointsAttr().Get(), dtype=np.float64), points, atol=1e-5)

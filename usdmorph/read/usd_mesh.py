@@ -205,6 +205,11 @@ def read_mesh(
             if notes is not None:
                 notes.append(f"mesh {where} is mirrored by its transform: its points are baked into world space "
                              f"with orientation {orientation}, so its faces still face out")
+    skinned = [name for name in ("skel:skeleton", "skel:blendShapes", "skel:blendShapeTargets", "primvars:skel:jointIndices")
+               if prim.HasProperty(name)]
+    if skinned and notes is not None:  # kept, not refused: the rest pose is a fine end of a morph
+        notes.append(f"mesh {where} is bound to UsdSkel ({', '.join(skinned)}): it is read as its own points at "
+                     f"{time_text}, its skinning and blend shapes are not evaluated or carried into the morph")
     material = read_material_inputs(prim, where, role, scratch, notes)
     if texture_override:
         texture = TextureRef(resolved=texture_override, authored=texture_override, origin=f"--{role}-texture",
