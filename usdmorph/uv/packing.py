@@ -27,6 +27,8 @@ from ..triangles import degenerate_mask, signed_areas
 
 #: xatlas packs on a grid of at most this many texels a side; its padding is scaled to match
 PACK_RESOLUTION = 2048
+#: xatlas's atlas grows in steps: one up to this much wider than the resolution is kept
+ATLAS_SLACK = 1.03
 
 
 def default_padding(size: int) -> int:
@@ -206,7 +208,9 @@ def _xatlas(pts: np.ndarray, tri: np.ndarray, tri_piece: np.ndarray, size: int, 
     idx = np.ascontiguousarray(tri, dtype=np.uint32)
     mats = np.ascontiguousarray(tri_piece.astype(np.uint32).reshape(-1, 1))
     resolution = min(size, PACK_RESOLUTION)
-    pad = max(1, math.ceil(want * resolution / size))
+    # the gap for the largest atlas kept (3 % over the resolution): one xatlas run, not a second
+    # one for a gap a fraction of a texel short (each run costs 0.7 s at 100k faces)
+    pad = max(1, math.ceil(want * ATLAS_SLACK * resolution / size))
     area = float(np.abs(signed_areas(pts[tri])).sum())
     if tiles:
         return _xatlas_tiles(uv32, idx, mats, area, resolution, pad, size, tiles)
@@ -218,7 +222,7 @@ def _xatlas(pts: np.ndarray, tri: np.ndarray, tri_piece: np.ndarray, size: int, 
         atlas = _run_xatlas(uv32, idx, mats, tpu, 0, pad)
         w, h = int(atlas.width), int(atlas.height)
         # xatlas's atlas grows in steps, not in proportion: within 85-103 % of the size is kept
-        if max(w, h) > 1.03 * resolution or max(w, h) < 0.85 * resolution:
+        if max(w, h) > ATLAS_SLACK * resolution or max(w, h) < 0.85 * resolution:
             tpu *= 0.99 * resolution / max(w, h)
         elif pad * size / max(w, h) < want - PACKING_GAP:
             pad += 1
