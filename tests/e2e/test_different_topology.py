@@ -94,3 +94,41 @@ def test_index_refuses_two_topologies(pair, capsys):
     err = capsys.readouterr().err
     assert code == 65 and "source.usda" in err and "target.usda" in err
     assert not os.path.exists(out)
+
+
+def test_a_udim_target_arrives_through_the_truth(tmp_path):
+    """The target's charts over two UDIM tiles (the cube's third column in 1002): read as one
+    mosaic through the correspondence, seams and straddles included, it shows what the
+    source's texture shows at the end frame."""
+    from tests.helpers.builders import write_mesh_layer, write_texture
+    from tests.helpers.fidelity import paint
+    from tests.helpers.pairs import pair_meshes
+    from usdmorph.mesh import triangulate
+    from usdmorph.model import UVSet
+
+    source, target, _truth = pair_meshes(rings=24, levels=4)
+    unit, points, tris, st = target
+    st = st.copy()
+    third = (st.reshape(-1, 3, 2)[:, :, 0].mean(axis=1) > 2 / 3)  # the triangles of the cube's third column
+    st.reshape(-1, 3, 2)[third, :, 0] += 1.0
+    tri = triangulate(np.full(len(tris), 3))
+    for tile, shift in ((1001, 0.0), (1002, 1.0)):
+        uv = UVSet("st", st - [shift, 0.0], np.arange(len(st)), "faceVarying")
+        write_texture(str(tmp_path / f"paint.{tile}.png"), paint(uv, tri, unit, tris.reshape(-1), 256))
+    layers = []
+    for name, (u, p, t, s) in (("source", source), ("target", (unit, points, tris, st))):
+        if name == "source":
+            uv = UVSet("st", s, np.arange(len(s)), "faceVarying")
+            texture = write_texture(str(tmp_path / "source.png"), paint(uv, triangulate(np.full(len(t), 3)), u,
+                                                                         t.reshape(-1), 256))
+        else:
+            texture = str(tmp_path / "paint.<UDIM>.png")
+        layers.append(write_mesh_layer(str(tmp_path / f"{name}.usda"), p, np.full(len(t), 3), t.reshape(-1), s, None,
+                                       "faceVarying", texture))
+    out = tmp_path / "out" / "m.usdc"
+    assert main([*layers, "-o", str(out), "-q", "--texture-size", "256"]) == 0
+    (sub,) = os.listdir(tmp_path / "out" / "m_textures")
+    base = tmp_path / "out" / "m_textures" / sub
+    a = read_texture(str(base / "source_warped.exr"), "test", data=True).pixels
+    b = read_texture(str(base / "target_warped.exr"), "test", data=True).pixels
+    assert psnr(a, b) >= 30.0
