@@ -119,7 +119,11 @@ def child_main() -> None:
     except BaseException as exc:  # noqa: BLE001 - report, the parent decides
         text = safe_text(exc)
         low = text.lower()
-        if "bad_alloc" in text or "out of memory" in low or "failed to map segment" in low or "cannot allocate memory" in low:
+        starved = job["memory_mb"] and isinstance(exc, SystemError) and "without setting an exception" in low
+        if ("bad_alloc" in text or "out of memory" in low or "failed to map segment" in low
+                or "cannot allocate memory" in low or starved):
+            # starved: under the address-space cap CPython's own allocations (compiling a module,
+            # say) can fail without a MemoryError, as "returned NULL without setting an exception"
             message = ("memory", text)
         else:
             message = ("bug", f"{type(exc).__name__}: {text}\n{traceback.format_exc()}")
