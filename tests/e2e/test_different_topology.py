@@ -76,6 +76,7 @@ def test_the_report_says_how_good_the_match_is(pair):
     assert c["target_covered"] >= 0.99 and c["inverted_share"] <= 0.005
     assert c["straddling_triangles"] > 0  # the target's cube charts cut across the source's triangles
     assert pair["report"]["target"]["points"] == len(pair["tgt"][1])  # the target as read
+    assert c["shared_map_from"] == "source"
 
 
 def test_a_bad_landmarks_file_writes_nothing(pair, capsys):

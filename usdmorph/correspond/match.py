@@ -25,7 +25,6 @@ from ..model import MeshData, UVSet
 from ..tolerances import TINY
 from ..triangles import islands
 from . import align
-from .fit import nonrigid, thin_plate
 from .landmarks import Placed, place, read_landmarks
 from .surface import Surface
 
@@ -158,6 +157,8 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
                   progress=None) -> tuple[MeshData, Match]:
     """The surface correspondence of ``src`` onto ``tgt`` (both in the source's frame):
     (the wrapped target, the match). Raises ``InputError`` when the match is poor."""
+    from .fit import nonrigid, thin_plate  # scipy's interpolate and spatial: 0.5 s, for this step only
+
     started = time.perf_counter()
     t_tri = triangulate(tgt.face_counts).corners
     t_surf = Surface(tgt.points, tgt.face_indices[t_tri])
@@ -196,6 +197,7 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
     corner_island = labels[hit.tri][vtris]
     straddles = ~((corner_island[:, 0] == corner_island[:, 1]) & (corner_island[:, 1] == corner_island[:, 2]))
     figures["straddling_triangles"] = int(straddles.sum())
+    figures["shared_map_from"] = "source"  # the target's UVs jump at its seams (pipeline.build_shared)
     figures["time_s"] = round(time.perf_counter() - started, 3)
     wrapped = _wrapped(src, tgt, end, hit.tri, hit.bary, target_st)
     match = Match(target=tgt, surface=t_surf, target_st=target_st, end=end, straddles=straddles, figures=figures)
