@@ -2,13 +2,15 @@
 inverses, the one test for a degenerate triangle, orientation counts, and UV islands.
 
 Triangles are (t, 3, 2) arrays of corner positions (st or pixels); a UV map's triangles also
-come as (t, 3) value indices (``tri_values``), which say which corners share a UV value.
+come as (t, 3) value indices (``tri_values``), which say which corners share a UV value;
+``weld`` makes those of a map written per corner share where they are equal.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .model import UVSet
 from .tolerances import DEGENERATE_AREA, FLOAT32_UV_NOISE
 
 
@@ -104,3 +106,20 @@ def degenerate_mask(tri_st: np.ndarray) -> np.ndarray:
     twice_area = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
     longest2 = np.maximum(np.maximum(np.einsum("ij,ij->i", a, a), np.einsum("ij,ij->i", b, b)), np.einsum("ij,ij->i", c, c))
     return twice_area <= DEGENERATE_AREA * longest2 + FLOAT32_UV_NOISE * np.sqrt(longest2)
+
+
+def weld(uv: UVSet, face_indices: np.ndarray) -> UVSet:
+    """The same map with one value per (mesh point, st): corners of one point whose st are
+    equal share a value even where the file gives them separate ones (exporters often write
+    one value per face corner). Only where a point has two different st is there a seam."""
+    if uv.interpolation == "vertex" or len(uv.corner_index) == 0:
+        return uv
+    st = uv.values[uv.corner_index]
+    order = np.lexsort((st[:, 1], st[:, 0], face_indices))
+    key = np.column_stack([face_indices[order], st[order]])
+    fresh = np.ones(len(order), dtype=bool)
+    fresh[1:] = np.any(key[1:] != key[:-1], axis=1)
+    group = np.cumsum(fresh) - 1
+    corner_index = np.empty(len(order), dtype=np.int64)
+    corner_index[order] = group
+    return UVSet(uv.name, st[order][fresh], corner_index, uv.interpolation)

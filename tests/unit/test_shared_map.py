@@ -14,12 +14,12 @@ from hypothesis import strategies as st
 import usdmorph
 from usdmorph.model import UVSet
 from usdmorph.read import image_read
-from usdmorph.triangles import count_orientation, islands, signed_areas
+from usdmorph.triangles import count_orientation, islands, signed_areas, weld
 from usdmorph.uv.charts import align_charts, chart_labels
 from usdmorph.uv.injectivity import boundary_crossings, boundary_edges, repair_chart
 from usdmorph.uv.packing import default_padding
 from usdmorph.uv.quality import distortion
-from usdmorph.uv.rotate import shared_corner_index, weld
+from usdmorph.uv.rotate import shared_corner_index
 from usdmorph.uv.shared_map import build_shared_map
 
 SIZE = 256

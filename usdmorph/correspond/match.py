@@ -23,7 +23,7 @@ from ..errors import InputError, UsageError, quote_path
 from ..mesh import check_same_topology, convert_frame, triangulate
 from ..model import MeshData, UVSet
 from ..tolerances import TINY
-from ..triangles import islands
+from ..triangles import islands, weld
 from . import align
 from .landmarks import Placed, place, read_landmarks
 from .surface import Surface
@@ -133,16 +133,6 @@ def measure(end: np.ndarray, fitted: np.ndarray, tris: np.ndarray, target: Surfa
     }
 
 
-def _welded_corners(mesh: MeshData) -> np.ndarray:
-    """(c,) one index per corner, shared by the corners of one vertex with one UV value: the
-    charts of a map authored per corner, without indices, are found from these."""
-    st = mesh.uv.corners()
-    scale = max(float(np.abs(st).max()) if len(st) else 1.0, 1.0)
-    key = np.stack([mesh.face_indices.astype(np.float64), np.round(st[:, 0] / scale * 2 ** 24),
-                    np.round(st[:, 1] / scale * 2 ** 24)], axis=1)
-    return np.unique(key, axis=0, return_inverse=True)[1].ravel()
-
-
 def _wrapped(src: MeshData, tgt: MeshData, end: np.ndarray, hit_tri, hit_bary, target_st):
     """The target through the source's topology: points ``end``, UVs at the source's corners."""
     st_vertex = np.einsum("nk,nkd->nd", hit_bary, target_st[hit_tri])  # (n, 2) per source vertex
@@ -193,7 +183,7 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
                          f"area lies farther than {POOR_DISTANCE:.0%} of its diagonal from the fitted source (at most "
                          f"{POOR_AREA:.0%} may); mean distance {figures['target_to_fitted']['mean']:.2%}, alignment "
                          f"residual {sim.residual:.2%}; {hint}.")
-    labels = islands(_welded_corners(tgt)[t_tri])[1]
+    labels = islands(weld(tgt.uv, tgt.face_indices).corner_index[t_tri])[1]  # charts of a map written per corner
     corner_island = labels[hit.tri][vtris]
     straddles = ~((corner_island[:, 0] == corner_island[:, 1]) & (corner_island[:, 1] == corner_island[:, 2]))
     figures["straddling_triangles"] = int(straddles.sum())

@@ -58,23 +58,6 @@ def fit_unit_square(values: np.ndarray, margin: float) -> tuple[np.ndarray, floa
     return values * scale + offset, scale, (float(offset[0]), float(offset[1]))
 
 
-def weld(uv: UVSet, face_indices: np.ndarray) -> UVSet:
-    """The same map with one value per (mesh point, st): corners of one point whose st are
-    equal share a value even where the file gives them separate ones (exporters often write
-    one value per face corner). Only where a point has two different st is there a seam."""
-    if uv.interpolation == "vertex" or len(uv.corner_index) == 0:
-        return uv
-    st = uv.values[uv.corner_index]
-    order = np.lexsort((st[:, 1], st[:, 0], face_indices))
-    key = np.column_stack([face_indices[order], st[order]])
-    fresh = np.ones(len(order), dtype=bool)
-    fresh[1:] = np.any(key[1:] != key[:-1], axis=1)
-    group = np.cumsum(fresh) - 1
-    corner_index = np.empty(len(order), dtype=np.int64)
-    corner_index[order] = group
-    return UVSet(uv.name, st[order][fresh], corner_index, uv.interpolation)
-
-
 def shared_corner_index(source: UVSet, target: UVSet) -> tuple[np.ndarray, np.ndarray, str]:
     """Connectivity of the shared map: two corners share a value only where they share one in
     both input maps. Returns (pairs (k, 2) of (source value, target value), corner_index (c,),

@@ -17,14 +17,14 @@ import numpy as np
 from ..model import SharedUV, Triangulation, UVSet
 from ..options import UV_METHODS
 from ..tolerances import TINY
-from ..triangles import signed_areas
+from ..triangles import signed_areas, weld
 from ..udim import tiles_used, udim_layout
 from . import arap
 from . import quality as uv_quality
 from .charts import align_charts, chart_labels, chart_orientation
 from .injectivity import boundary_edges, chart_faults, repair_chart
 from .packing import chart_shares, pack
-from .rotate import build_shared_uv, estimate_rotation, shared_corner_index, weld
+from .rotate import build_shared_uv, estimate_rotation, shared_corner_index
 from .untangle import fit_onto, untangle
 
 log = logging.getLogger("usdmorph")

@@ -16,6 +16,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from ..tolerances import TINY
+from ..triangles import signed_areas
 
 #: SLIM iterations (each keeps every triangle positive; most of the gain comes early)
 SLIM_ITERATIONS = 12
@@ -70,7 +71,7 @@ def untangle(points: np.ndarray, tris: np.ndarray) -> np.ndarray | None:
 
     start = tutte(tris, count, loop, points)
     f = np.asfortranarray(tris, dtype=np.int32)
-    if np.any(_areas(start, tris) <= 0):  # the loop ran clockwise: mirror so every triangle is positive
+    if np.any(signed_areas(start[tris]) <= 0):  # the loop ran clockwise: mirror so every triangle is positive
         start[:, 1] *= -1
     data = igl.slim_precompute(np.asfortranarray(points, dtype=np.float64), f, np.asfortranarray(start),
                                igl.MappingEnergyType.SYMMETRIC_DIRICHLET, np.zeros(0, dtype=np.int32),
@@ -78,16 +79,11 @@ def untangle(points: np.ndarray, tris: np.ndarray) -> np.ndarray | None:
     return np.asarray(igl.slim_solve(data, SLIM_ITERATIONS))[:, :2]
 
 
-def _areas(uv: np.ndarray, tris: np.ndarray) -> np.ndarray:
-    a, b, c = uv[tris[:, 0]], uv[tris[:, 1]], uv[tris[:, 2]]
-    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
-
-
 def fit_onto(layout: np.ndarray, tris: np.ndarray, like: np.ndarray) -> np.ndarray:
     """``layout`` turned, scaled and moved onto ``like`` (the chart as it was) by least squares,
     mirrored first when ``like`` runs the other way round (a mirrored chart keeps its side)."""
     out = layout.copy()
-    if _areas(like, tris).sum() < 0:
+    if signed_areas(like[tris]).sum() < 0:
         out[:, 1] *= -1
     a, b = out - out.mean(axis=0), like - like.mean(axis=0)
     u, sig, vt = np.linalg.svd(b.T @ a)
