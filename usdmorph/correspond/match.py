@@ -108,7 +108,7 @@ def _distances(d: np.ndarray, w: np.ndarray, diagonal: float) -> dict:
             "max": float(share.max()) if len(share) else 0.0}
 
 
-def measure(end: np.ndarray, fitted: np.ndarray, tris: np.ndarray, target: Surface) -> dict:
+def measure(end: np.ndarray, fitted: np.ndarray, tris: np.ndarray, target: Surface, projected: np.ndarray) -> dict:
     """Distances both ways (shares of the target's diagonal), the target's area the fitted and
     the end surfaces come near, and the triangles the end turns inside out."""
     diag = target.diagonal
@@ -124,7 +124,7 @@ def measure(end: np.ndarray, fitted: np.ndarray, tris: np.ndarray, target: Surfa
     inverted = np.einsum("td,td->t", end_surf.normals, fitted_surf.normals) < 0
     inverted &= (end_surf.areas > 0) & (fitted_surf.areas > 0)
     return {
-        "fitted_to_target": _distances(target.closest(fitted).distance, ones, diag),
+        "fitted_to_target": _distances(projected, ones, diag),  # each fitted vertex's distance to its projection
         "target_to_fitted": _distances(to_fitted, w, diag),
         "target_to_end": _distances(to_end, w, diag),
         "target_covered": covered,
@@ -168,7 +168,7 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
     if placed is not None:
         end = _meet_landmarks(end, vtris, placed)
     target_st = tgt.uv.corners()[t_tri]
-    figures = measure(end, fitted, vtris, t_surf)
+    figures = measure(end, fitted, vtris, t_surf, hit.distance)
     figures = {"method": "surface", "alignment": sim.figures(), **solve, **figures}
     if placed is not None:
         residual = np.linalg.norm(Surface(end, vtris).at(placed.source_tri, placed.source_bary) - placed.target_point,
