@@ -48,3 +48,21 @@ def test_real_model_with_an_xatlas_copy_gets_a_shared_map_without_folds(tmp_path
     rotate = try_assets.run_one("teapot", "xatlas", str(tmp_path / "work"), 256, str(tmp_path / "out"), "rotate")
     assert rotate["flipped"] > 100
     assert max(row["angle_p95"]) < max(rotate["angle_p95"]) and max(row["area_p95"]) < max(rotate["area_p95"])
+
+
+def test_the_knights_own_quads_against_an_xatlas_copy_keep_the_whole_map_guarantee(tmp_path):
+    """The knight's own map collapses triangles where the xatlas copy folds, and the other way
+    round: chart by chart the better piece alone leaves the whole map with more degenerate
+    triangles than the copy (1,048 against 356 before the charts were laid out afresh)."""
+    pytest.importorskip("xatlas")
+    import try_assets
+
+    row = try_assets.run_one("knight", "xatlas", str(tmp_path / "work"), 256, str(tmp_path / "out"))
+    assert row["exit"] == 0, row
+    assert row["contract_errors"] == [], row
+    assert row["input_flipped"][1] > 0 and row["input_degenerate"][0] > row["input_degenerate"][1]
+    assert row["untangled_charts"] > 0
+    assert row["flipped"] <= min(row["input_flipped"]), row
+    assert row["degenerate"] <= min(row["input_degenerate"]), row
+    assert row["crossings"] <= min(row["input_crossings"]), row
+    assert row["overlap"] <= min(row["input_overlap"]), row

@@ -10,7 +10,7 @@ itself from the better input piece (``injectivity``), and pack the charts into [
 from __future__ import annotations
 
 import logging
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -25,7 +25,7 @@ from .charts import align_charts, chart_labels, chart_orientation
 from .injectivity import boundary_edges, chart_faults, repair_chart
 from .packing import chart_shares, pack
 from .rotate import build_shared_uv, estimate_rotation, shared_corner_index
-from .untangle import fit_onto, untangle
+from .untangle import edge_pieces, fit_onto, untangle
 
 log = logging.getLogger("usdmorph")
 
@@ -133,14 +133,18 @@ def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np
         log.info("repaired %d of %d charts that folded or overlapped after the interpolation", len(repairs), count)
     value_points = np.zeros((k, 3))
     value_points[corner_index] = points_src[face_indices]
-    untangled = _untangle(values, tri_values, labels, count, edges, edge_chart, faults, value_points)
+    fresh = _untangle(values, corner_index, tris, pairs, faults, value_points)
+    values, corner_index, pairs = fresh.values, fresh.corner_index, fresh.pairs
+    if fresh.split_values:
+        tri_values = corner_index[tris.corners]
+        count, labels = chart_labels(tri_values)
 
     src_area = np.bincount(labels, weights=np.abs(signed_areas(source.values[pairs[:, 0]][tri_values])), minlength=count)
-    tgt_area = np.bincount(labels, weights=np.abs(signed_areas(t_vals[tri_values])), minlength=count)
+    tgt_area = np.bincount(labels, weights=np.abs(signed_areas(target.values[pairs[:, 1]][tri_values])), minlength=count)
     packed = pack(values, corner_index, tris, labels, count, chart_shares(src_area, tgt_area, blend), size, padding,
                   tiles)
     out_values, out_index = packed.values, packed.corner_index
-    if interpolation == "vertex" and packed.split_values == 0:
+    if interpolation == "vertex" and packed.split_values == 0 and fresh.split_values == 0:
         # one value per point still: keep a vertex primvar, in point order
         full = np.zeros((len(source.values), 2))
         full[pairs[:, 0][corner_index]] = out_values[out_index]
@@ -160,7 +164,7 @@ def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np
         "mirrored_charts": int(align.mirrored.sum()),
         # the repairs, the smallest steps (the most held back) first, at most 20 listed
         "repaired_charts": {"count": len(repairs), "charts": sorted(repairs, key=lambda r: r["step"])[:20]},
-        "untangled_charts": untangled,
+        "untangled_charts": fresh.charts,
         "packed_pieces": packed.pieces,
         "boxed_pieces": packed.boxed_pieces,
         "parked_triangles": packed.parked_triangles,
@@ -172,40 +176,98 @@ def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np
     return shared, facts
 
 
-def _untangle(values, tri_values, labels, count, edges, edge_chart, faults, value_points) -> int:
+@dataclass(frozen=True)
+class Untangled:
+    """What ``_untangle`` made of the map: the values (some appended where a chart's pieces
+    that touched at a corner were laid out apart), their corner index, the input pair of each
+    value, and how many charts it laid out."""
+
+    values: np.ndarray
+    corner_index: np.ndarray
+    pairs: np.ndarray
+    charts: int
+    split_values: int
+
+
+def _totals(values: np.ndarray, tri_values: np.ndarray) -> np.ndarray:
+    """(folds, degenerate triangles, boundary crossings) of a whole map, chart by chart."""
+    count, labels = chart_labels(tri_values)
+    edges = boundary_edges(tri_values)
+    f = chart_faults(values, tri_values, labels, count, edges, _value_chart(tri_values, labels, len(values))[edges[:, 0]])
+    return np.array([f.flipped.sum(), f.degenerate.sum(), f.crossings.sum()]), f, labels
+
+
+def _untangle(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation, pairs: np.ndarray, faults: dict,
+              value_points: np.ndarray) -> Untangled:
     """Where the whole map still has more folds, degenerate triangles or boundary crossings
     than the better input map (each input bad in another chart), lay the charts that carry
     them out afresh, locally injective (``untangle``), most faults first, until it has no more.
-    Changes ``values`` in place; returns how many charts it laid out."""
-    now = chart_faults(values, tri_values, labels, count, edges, edge_chart)
-
-    def totals(f):
+    A chart's pieces (joined through edges) are laid out one by one; where two of them share a
+    value at a corner, the later one gets a copy of it. A chart is kept laid out afresh only
+    where that leaves the whole map with fewer faults and none more of any kind."""
+    def totals_of(f):
         return np.array([f.flipped.sum(), f.degenerate.sum(), f.crossings.sum()])
 
-    best = np.minimum(totals(faults["source"]), totals(faults["target"]))
-    if np.all(totals(now) <= best):
-        return 0
+    best = np.minimum(totals_of(faults["source"]), totals_of(faults["target"]))
+    tri_values = corner_index[tris.corners]
+    now, per, labels = _totals(values, tri_values)
+    if np.all(now <= best):
+        return Untangled(values, corner_index, pairs, 0, 0)
+    count = int(labels.max(initial=-1)) + 1
     order = np.argsort(labels, kind="stable")
     bounds = np.searchsorted(labels[order], np.arange(count + 1))
-    per_chart = now.flipped + now.degenerate + now.crossings
-    done = 0
+    per_chart = per.flipped + per.degenerate + per.crossings
+    done, split = 0, 0
     for c in np.argsort(-per_chart, kind="stable"):
-        if per_chart[c] == 0 or np.all(totals(now) <= best):
+        if per_chart[c] == 0 or np.all(now <= best):
             break
-        vals, local = np.unique(tri_values[order[bounds[c]:bounds[c + 1]]], return_inverse=True)
-        local = local.reshape(-1, 3)
-        layout = untangle(value_points[vals], local)
-        if layout is None:
+        tri_ids = order[bounds[c]:bounds[c + 1]]
+        trial = _chart_afresh(values, corner_index, tris, tri_ids, value_points)
+        if trial is None:
             continue
-        trial = values.copy()
-        trial[vals] = fit_onto(layout, local, values[vals])
-        after = chart_faults(trial, tri_values, labels, count, edges, edge_chart)
-        if after.flipped[c] + after.degenerate[c] + after.crossings[c] == 0:
-            values[vals] = trial[vals]
-            now, done = after, done + 1
+        t_values, t_index, copied = trial
+        after, _f, _l = _totals(t_values, t_index[tris.corners])
+        if np.all(after <= now) and after.sum() < now.sum():
+            values, corner_index, now = t_values, t_index, after
+            pairs = np.concatenate([pairs, pairs[copied]])
+            value_points = np.concatenate([value_points, value_points[copied]])
+            done, split = done + 1, split + len(copied)
     if done:
         log.info("laid out %d charts afresh (locally injective): each input map was bad in them in another way", done)
-    return done
+    return Untangled(values, corner_index, pairs, done, split)
+
+
+def _chart_afresh(values, corner_index, tris, tri_ids, value_points):
+    """(values, corner_index, the values copied) with chart ``tri_ids`` laid out afresh piece
+    by piece, each piece fitted onto where it was; None when a piece cannot be."""
+    chart_tris = corner_index[tris.corners[tri_ids]]
+    n_pieces, piece = edge_pieces(chart_tris)
+    base = len(values)
+    values, corner_index = values.copy(), corner_index.copy()
+    owner: dict[int, int] = {}
+    copied, extra = [], []
+    for j in range(n_pieces):
+        mine = np.nonzero(piece == j)[0]
+        vals, local = np.unique(chart_tris[mine], return_inverse=True)
+        local = local.reshape(-1, 3)
+        laid = untangle(value_points[vals], local, values[vals])
+        if laid is None:
+            return None
+        layout, local, origin = laid
+        mine_vals = vals[origin]
+        fitted = fit_onto(layout, local, values[mine_vals])
+        slots = mine_vals.copy()
+        for i, v in enumerate(mine_vals.tolist()):
+            if owner.setdefault(v, (j, i)) != (j, i):  # another piece or fan took this value: a copy
+                slots[i] = base + len(copied)
+                copied.append(v)
+                extra.append(fitted[i])
+            else:
+                values[v] = fitted[i]
+        corner_index[tris.corners[tri_ids[mine]]] = slots[local]
+    if extra:
+        values = np.concatenate([values, np.asarray(extra)])
+    return values, corner_index, np.asarray(copied, dtype=np.int64)
 
 
 def faults_of(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation, labels: np.ndarray, count: int):
