@@ -29,7 +29,10 @@ from usdmorph.shape.path import arap_samples, path_figures, thin_samples
 
 def worst(fig: dict) -> str:
     r = fig["frames"]
-    return (f"volume {min(x['volume_ratio'] for x in r):.4f}  area {min(x['area_ratio'] for x in r):.4f}  "
+    def far(key):  # the ratio farthest from 1 over the frames (a gain counts as a loss does)
+        return max((x[key] for x in r), key=lambda v: abs(v - 1))
+
+    return (f"volume {far('volume_ratio'):.4f}  area {far('area_ratio'):.4f}  "
             f"edge mean {max(x['edge_deviation_mean'] for x in r):.4f} p95 {max(x['edge_deviation_p95'] for x in r):.4f}  "
             f"inverted {max(x['inverted_faces'] for x in r)}")
 

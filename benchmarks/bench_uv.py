@@ -24,8 +24,8 @@ sys.path.insert(0, os.path.join(ROOT, "tests", "helpers"))
 
 import uv_cases  # noqa: E402
 
+from usdmorph.triangles import weld
 from usdmorph.uv import shared_map
-from usdmorph.uv.rotate import weld
 
 
 def measure(case, method: str, size: int, repeat: int) -> dict:

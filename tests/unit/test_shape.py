@@ -44,8 +44,9 @@ def test_a_rigid_turn_past_170_degrees_stays_rigid():
     ("twist 180", lambda p: twist(p, 180.0), {"volume": 0.03, "area": 0.03, "edge_mean": 0.03, "edge_p95": 0.08}),
     ("bend 120", lambda p: bend(p, 120.0), {"volume": 0.03, "area": 0.03, "edge_mean": 0.03, "edge_p95": 0.08}),
     # past 180 degrees a face's shortest turn goes the wrong way; the branches are made
-    # consistent across neighbours. Measured: volume 4.5 %, area 3.6 % (the goal is 3 %: not met)
-    ("twist 270", lambda p: twist(p, 270.0), {"volume": 0.05, "area": 0.04, "edge_mean": 0.03, "edge_p95": 0.10}),
+    # consistent across neighbours. Measured: volume 1.8 %, area 1.1 %, edges 2.1 % / 7.1 %
+    # (with J(t) e's own lengths, before they followed the straight path: 4.5 % and 3.6 %)
+    ("twist 270", lambda p: twist(p, 270.0), {"volume": 0.03, "area": 0.03, "edge_mean": 0.03, "edge_p95": 0.10}),
 ])
 def test_twists_and_bends_keep_volume_area_and_edge_lengths(name, deform, limits):
     points, tris = bar(n_long=48)

@@ -10,9 +10,13 @@ each face's deformation instead of its corners:
 3. R as a rotation vector, its branch (r + 2 pi k r/|r|) chosen consistently across
    neighbouring faces by a breadth-first walk, so turns past 180 degrees stay whole;
 4. J(t) = exp(t log R) exp(t log S), the stretch interpolated in log space;
-5. per frame, one least-squares solve for the points from the edge vectors J(t) e_src (each
-   face's edges weighted by its area; the matrix is the same at every frame: factored once),
-   the centroid on the linear path, the ends exactly the source's and the target's points.
+5. each face's edges at t: the triangle whose edge lengths lie on the straight path between
+   the ends' lengths, turned in the plane of the triangle J(t) e_src to fit it best. The
+   stretch's log path alone shortens a sheared edge mid-way (a twisted bar's cross-sections
+   and caps: 4.5 % of the volume lost at 270 degrees, against 1.8 % so);
+6. per frame, one least-squares solve for the points from those edge vectors (each face's
+   edges weighted by its area; the matrix is the same at every frame: factored once), the
+   centroid on the linear path, the ends exactly the source's and the target's points.
 
 numpy and scipy only; points (n, 3) float64, triangles (t, 3) point indices.
 """
@@ -131,16 +135,58 @@ def _jacobians(d: FaceDeformation, t: float) -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True)
-def _scatter_edges(jac, edges, tail, head, weight, out):
-    """out[head] += w J e and out[tail] -= w J e for every face's three edges e (in order)."""
+def _scatter_lerped_edges(jac, edges, len0, len1, t, tail, head, weight, out):
+    """out[head] += w e and out[tail] -= w e for every face's three edges, where e is the edge
+    J e_src given the length on the straight path between the ends' (``len0``, ``len1`` (t, 3)):
+    the triangle of those lengths, turned in the plane of the triangle J e_src to fit it best
+    (2D Procrustes about the centroids). A face whose J e_src has no plane (or whose lengths
+    vanish) keeps J e_src."""
+    v = np.empty((3, 3))
+    px, py, qx, qy = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
     for f in range(len(jac)):
         for k in range(3):
-            m = 3 * f + k
-            w = weight[m]
             for i in range(3):
-                v = w * (jac[f, i, 0] * edges[f, k, 0] + jac[f, i, 1] * edges[f, k, 1] + jac[f, i, 2] * edges[f, k, 2])
-                out[head[m], i] += v
-                out[tail[m], i] -= v
+                v[k, i] = jac[f, i, 0] * edges[f, k, 0] + jac[f, i, 1] * edges[f, k, 1] + jac[f, i, 2] * edges[f, k, 2]
+        a = (1.0 - t) * len0[f, 0] + t * len1[f, 0]
+        b = (1.0 - t) * len0[f, 1] + t * len1[f, 1]
+        c = (1.0 - t) * len0[f, 2] + t * len1[f, 2]
+        # the plane of J e_src: u along its first edge, w across it (corners 0, v0, v0 + v1)
+        q1 = np.sqrt(v[0, 0] ** 2 + v[0, 1] ** 2 + v[0, 2] ** 2)
+        s0, s1, s2 = v[0, 0] + v[1, 0], v[0, 1] + v[1, 1], v[0, 2] + v[1, 2]
+        nx = v[0, 1] * s2 - v[0, 2] * s1
+        ny = v[0, 2] * s0 - v[0, 0] * s2
+        nz = v[0, 0] * s1 - v[0, 1] * s0
+        nn = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if a > 1e-300 and q1 > 1e-300 and nn > 1e-24 * q1 * q1:
+            u0, u1, u2 = v[0, 0] / q1, v[0, 1] / q1, v[0, 2] / q1
+            n0, n1, n2 = nx / nn, ny / nn, nz / nn
+            w0, w1, w2 = n1 * u2 - n2 * u1, n2 * u0 - n0 * u2, n0 * u1 - n1 * u0
+            qx[1], qy[1] = q1, 0.0
+            qx[2], qy[2] = s0 * u0 + s1 * u1 + s2 * u2, s0 * w0 + s1 * w1 + s2 * w2
+            # the triangle of the lengths: corner 1 at (a, 0), |corner 2| = c, |corner 2 - corner 1| = b
+            x2 = (a * a + c * c - b * b) / (2.0 * a)
+            px[1], py[1] = a, 0.0
+            px[2], py[2] = x2, np.sqrt(max(c * c - x2 * x2, 0.0))
+            mpx, mpy = (px[1] + px[2]) / 3.0, (py[1] + py[2]) / 3.0
+            mqx, mqy = (qx[1] + qx[2]) / 3.0, (qy[1] + qy[2]) / 3.0
+            cross, dot = 0.0, 0.0
+            for k in range(3):
+                cross += (px[k] - mpx) * (qy[k] - mqy) - (py[k] - mpy) * (qx[k] - mqx)
+                dot += (px[k] - mpx) * (qx[k] - mqx) + (py[k] - mpy) * (qy[k] - mqy)
+            ang = np.arctan2(cross, dot)
+            cs, sn = np.cos(ang), np.sin(ang)
+            for k in range(3):
+                k1 = (k + 1) % 3
+                ex, ey = px[k1] - px[k], py[k1] - py[k]
+                dx, dy = cs * ex - sn * ey, sn * ex + cs * ey
+                v[k, 0] = dx * u0 + dy * w0
+                v[k, 1] = dx * u1 + dy * w1
+                v[k, 2] = dx * u2 + dy * w2
+        for k in range(3):
+            m = 3 * f + k
+            for i in range(3):
+                out[head[m], i] += weight[m] * v[k, i]
+                out[tail[m], i] -= weight[m] * v[k, i]
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
@@ -180,7 +226,6 @@ class ArapPath:
         self.source = np.asarray(source, dtype=np.float64)
         self.target = np.asarray(target, dtype=np.float64)
         self.tris = np.asarray(tris, dtype=np.int64)
-        self.deformation = face_deformation(self.source, self.target, self.tris)
         n = len(self.source)
         p = self.source[self.tris]
         area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
@@ -189,6 +234,8 @@ class ArapPath:
         self.tail = self.tris[:, [0, 1, 2]].reshape(-1)
         self.head = self.tris[:, [1, 2, 0]].reshape(-1)
         self.edges = (self.source[self.tris[:, [1, 2, 0]]] - self.source[self.tris[:, [0, 1, 2]]])  # (t, 3, 3)
+        self.lengths = (np.linalg.norm(self.edges, axis=2),
+                        np.linalg.norm(self.target[self.tris[:, [1, 2, 0]]] - self.target[self.tris[:, [0, 1, 2]]], axis=2))
         w = np.repeat(self.weight, 3)
         rows = np.concatenate([self.tail, self.head, self.tail, self.head])
         cols = np.concatenate([self.tail, self.head, self.head, self.tail])
@@ -200,9 +247,18 @@ class ArapPath:
         keep = np.setdiff1d(self.used, [self.pinned])
         self.free = keep
         self.unused = np.setdiff1d(np.arange(n), self.used)
-        # symmetric positive definite: a symmetric ordering keeps half the fill of the default
-        self.solver = (splu(lap[keep][:, keep].tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                            options={"SymmetricMode": True}) if len(keep) else None)
+        # symmetric positive definite: a symmetric ordering keeps half the fill of the default.
+        # SuperLU releases the GIL: the faces' deformations are split while it factors
+        from concurrent.futures import ThreadPoolExecutor
+
+        def factor():
+            return (splu(lap[keep][:, keep].tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                         options={"SymmetricMode": True}) if len(keep) else None)
+
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            solver = pool.submit(factor)
+            self.deformation = face_deformation(self.source, self.target, self.tris)
+            self.solver = solver.result()
 
     def samples(self, start: float, end: float, threads: int = 0) -> list:
         """[(time, points)] at every frame of the range. The frames are independent once the
@@ -226,7 +282,9 @@ class ArapPath:
         j = _jacobians(self.deformation, t)
         n = len(self.source)
         b = np.zeros((n, 3))
-        _scatter_edges(j, self.edges, self.tail, self.head, self.edge_weight, b)  # +w J e at heads, -w at tails
+        # +w e at heads, -w e at tails: e the face's edge J e with its length on the straight path
+        _scatter_lerped_edges(j, self.edges, self.lengths[0], self.lengths[1], float(t), self.tail, self.head,
+                              self.edge_weight, b)
         x = np.zeros((n, 3))
         if self.solver is not None:
             x[self.free] = self.solver.solve(b[self.free])
