@@ -53,10 +53,33 @@ def premultiply(colour: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate([colour * alpha, alpha], axis=2), dtype=np.float32)
 
 
-def srgb_to_linear(c: np.ndarray) -> np.ndarray:
-    """The sRGB EOTF (IEC 61966-2-1), elementwise on float32 values in [0, 1]."""
+def srgb_to_linear(c: np.ndarray, levels: int = 0) -> np.ndarray:
+    """The sRGB EOTF (IEC 61966-2-1), elementwise on float32 values in [0, 1].
+
+    ``levels``: 255 or 65535 when every value is k / levels up to float rounding (an 8- or
+    16-bit image decoded to float): the curve tabulated at those levels and looked up, the
+    formula's values within float rounding, three times faster. Checked, not assumed: values
+    off the levels take the formula."""
     c = np.asarray(c, dtype=np.float32)
+    if levels in (255, 65535) and c.size:
+        scaled = c * np.float32(levels)
+        index = np.rint(scaled)
+        if float(np.abs(scaled - index).max()) <= 1e-3 and index.min() >= 0 and index.max() <= levels:
+            return _srgb_table(levels)[index.astype(np.uint16 if levels == 65535 else np.uint8)]
+    return _srgb_formula(c)
+
+
+def _srgb_formula(c: np.ndarray) -> np.ndarray:
     return np.where(c <= 0.04045, c / 12.92, ((np.maximum(c, 0.0) + 0.055) / 1.055) ** 2.4).astype(np.float32)
+
+
+_SRGB_TABLES: dict = {}
+
+
+def _srgb_table(levels: int) -> np.ndarray:
+    if levels not in _SRGB_TABLES:
+        _SRGB_TABLES[levels] = _srgb_formula(np.arange(levels + 1, dtype=np.float32) / np.float32(levels))
+    return _SRGB_TABLES[levels]
 
 
 def linear_to_srgb(c: np.ndarray) -> np.ndarray:

@@ -10,17 +10,19 @@ from __future__ import annotations
 import logging
 import os
 import tempfile
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import channels
 from . import report as reporting
 from ._version import __version__
-from .correspond.match import Match, resolve, surface_match
 from .errors import OutputError, quote_path
 from .files import write_json_atomic
-from .material.inputs import Channel, morph_channels
 from .material.keys import TextureSet, texture_set
 from .mesh import triangulate
 from .model import Image, MeshData, SharedUV, Triangulation
@@ -30,22 +32,24 @@ from .read.inputs import read_meshes
 from .read.textures import atlas_side, read_colour
 from .runtime import progress
 from .runtime.isolate import DEFAULT_TIMEOUT_S, run_isolated
-from .shape.path import ArapPath, is_closed, path_figures, thin_samples
 from .udim import tiles_used, udim_layout
-from .uv.packing import default_padding
-from .uv.shared_map import build_shared_map
-from .warp.coverage import Coverage, compute_coverage
-from .warp.gutter import unpremultiply
-from .warp.resample import set_threads, warp_texture
-from .warp.seams import find_seams
-from .warp.transfer import Straddles, normal_turns, straddle_texels
 from .write import commit, digest, schema
 from .write.plan import correspondence_attributes, rel, stage_plan
-from .write.textures import write_textures
 from .write.usd_write import write_stage
 from .write.verify import verify_staged
 
+if TYPE_CHECKING:  # the steps' modules load in a thread while the reader child works (_preload)
+    from .correspond.match import Match
+    from .material.inputs import Channel
+    from .warp.coverage import Coverage
+    from .warp.transfer import Straddles
+
 log = logging.getLogger("usdmorph")
+
+#: the steps' modules (numba's kernels, scipy), imported by ``_preload``
+STEP_MODULES = ("usdmorph.correspond.match", "usdmorph.material.inputs", "usdmorph.shape.path",
+                "usdmorph.uv.shared_map", "usdmorph.warp.coverage", "usdmorph.warp.gutter", "usdmorph.warp.resample",
+                "usdmorph.warp.seams", "usdmorph.warp.transfer", "usdmorph.write.textures")
 
 
 @dataclass
@@ -144,7 +148,6 @@ def morph(source: str, target: str, output: str, options: MorphOptions | None = 
     commit.check_side_outputs(o.run.report, o.run.debug_images)
     schema.register()
     image_read.configure(o.run.threads)
-    set_threads(o.run.threads)
     created = commit.ensure_parent(output)
     done = False
     try:
@@ -161,6 +164,22 @@ def morph(source: str, target: str, output: str, options: MorphOptions | None = 
             commit.remove_if_empty(created)
 
 
+def _preload() -> None:
+    """Import the steps' modules and load numba's compiled kernels from its cache (about a
+    second at start-up, spent while the reader child works). Only a head start: whatever
+    fails here is loaded, or fails with its own message, where a step needs it."""
+    import importlib
+
+    try:
+        for name in STEP_MODULES:
+            importlib.import_module(name)
+        from .warp.preload import load_cached_kernels
+
+        load_cached_kernels()
+    except Exception:  # noqa: BLE001 - see the docstring
+        log.debug("preloading the steps' modules failed", exc_info=True)
+
+
 def _skipped(output: str, run: RunOptions) -> MorphResult:
     log.info("%s is up to date (its inputs and options are unchanged): skipped", output)
     skipped = {"usdmorph": __version__, "output": output, "skipped": True, "job_digest": digest.recorded(output)[0]}
@@ -172,15 +191,22 @@ def _skipped(output: str, run: RunOptions) -> MorphResult:
 def _run(source: str, target: str, output: str, o: MorphOptions, scratch: str) -> MorphResult:
     """The steps, in order, under the output's lock."""
     timer = progress.StepTimer()
-    with timer.step("read_meshes", f"reading {source} and {target}"):
-        src, tgt, notes = read_meshes(source, target, o.read, o.run, scratch)
+    # the reader is a child process: meanwhile this one loads what the steps after it need
+    preload = threading.Thread(target=_preload, name="usdmorph-preload", daemon=True)
+    preload.start()
+    try:
+        with timer.step("read_meshes", f"reading {source} and {target}"):
+            src, tgt, notes = read_meshes(source, target, o.read, o.run, scratch)
+    finally:
+        preload.join()
+    from .warp.resample import set_threads
+
+    set_threads(o.run.threads)  # numba's cap holds for the thread that sets it
     for note in notes:
         log.warning("%s", note)
     commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], o.run.force)
     inputs = correspond(src, tgt, o.match, timer)
-    with timer.step("read_textures", "decoding textures"):
-        decoded = decode_textures(inputs, o.textures)  # also which UDIM tiles the UVs use
-    shared = build_shared(inputs, decoded, o.shared_uv, timer)
+    decoded, shared = decode_beside_shared_map(inputs, o, timer)
     with timer.step("rasterize", f"rasterising the shared map at {shared.grid[0] * shared.size}x"
                     f"{shared.grid[1] * shared.size}"):
         shared = rasterize_shared(inputs, shared, o.shared_uv)
@@ -209,6 +235,7 @@ def correspond(src: MeshData, tgt: MeshData, o: CorrespondenceOptions, timer) ->
     """Vertex k to vertex k (``index``), or each source vertex's place on the target's surface
     (``surface``: aligned, fitted, projected, landmarks met), the target then seen through the
     source's topology."""
+    from .correspond.match import resolve, surface_match
     tris = triangulate(src.face_counts)
     if resolve(o.correspondence, o.landmarks, src, tgt) == "index":
         return Inputs(src, tgt, tris)
@@ -241,11 +268,57 @@ def decode_textures(inputs: Inputs, o: TextureOptions) -> Decoded:
     return Decoded(src_img, tgt_img, grids, (src_tile, tgt_tile), layout, half, opacity)
 
 
-def build_shared(inputs: Inputs, decoded: Decoded, o: SharedUVOptions, timer) -> Shared:
+def decode_beside_shared_map(inputs: Inputs, o: MorphOptions, timer) -> tuple[Decoded, Shared]:
+    """The textures decoded in a second thread while the shared map is built (OpenImageIO and
+    numpy's large operations release the GIL; the map needs only the textures' sizes, read from
+    their headers). Where a header cannot be read, decoding goes first, alone, and says why."""
+    tiles = _tile_sizes(inputs)
+    if tiles is None:
+        with timer.step("read_textures", "decoding textures"):
+            decoded = decode_textures(inputs, o.textures)
+        return decoded, build_shared(inputs, decoded.tiles, o.shared_uv, timer)
+
+    def timed():
+        t0 = time.perf_counter()
+        decoded = decode_textures(inputs, o.textures)
+        return decoded, round(time.perf_counter() - t0, 4)
+
+    log.info("decoding textures beside the shared map")
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="usdmorph-decode") as pool:
+        pending = pool.submit(timed)
+        try:
+            shared = build_shared(inputs, tiles, o.shared_uv, timer)
+        except BaseException:
+            pending.cancel()
+            raise
+        decoded, seconds = pending.result()
+    timer.times["read_textures"] = seconds
+    if decoded.tiles != tiles:  # the header and the decoded image disagree (a data window): map again
+        shared = build_shared(inputs, decoded.tiles, o.shared_uv, timer)
+    return decoded, shared
+
+
+def _tile_sizes(inputs: Inputs):
+    """((w, h), (w, h)): one tile of each colour texture, from its header; None where a header
+    cannot be read (decoding then reports it)."""
+    out = []
+    for mesh in (inputs.source, inputs.target):
+        ref = mesh.texture
+        path = ref.udim_tiles[0][1] if ref.udim_tiles else ref.resolved
+        try:
+            out.append(image_read.image_size(path))
+        except Exception:  # noqa: BLE001 - any failure here is decode_textures' to report
+            return None
+    return tuple(out)
+
+
+def build_shared(inputs: Inputs, tiles, o: SharedUVOptions, timer) -> Shared:
     """The shared UV map at the output's size: one atlas of about the inputs' texels, or as many
-    UDIM tiles as the inputs have, each the size of their tiles."""
+    UDIM tiles as the inputs have, each the size of their tiles (``tiles``: one tile's (w, h)
+    of each input's colour texture)."""
+    from .uv.shared_map import build_shared_map
     src, tgt = inputs.source, inputs.target
-    src_tile, tgt_tile = decoded.tiles
+    src_tile, tgt_tile = tiles
     if o.udim_out:
         tiles = o.udim_tiles or max(len(src.texture.udim_tiles) or 1, len(tgt.texture.udim_tiles) or 1)
         size = o.texture_size or max(*src_tile, *tgt_tile)
@@ -271,6 +344,10 @@ def build_shared(inputs: Inputs, decoded: Decoded, o: SharedUVOptions, timer) ->
 
 def rasterize_shared(inputs: Inputs, shared: Shared, o: SharedUVOptions) -> Shared:
     """Where every output texel lands in the shared map, with the seam-aware gutter."""
+    from .uv.packing import default_padding
+    from .warp.coverage import compute_coverage
+    from .warp.seams import find_seams
+    from .warp.transfer import straddle_texels
     tris, uv = inputs.tris, shared.uv
     shared_tri = uv.corners()[tris.corners] / np.array(shared.grid, dtype=np.float64)
     seams = find_seams(inputs.source.face_indices[tris.corners], uv.corner_index[tris.corners])
@@ -285,6 +362,8 @@ def rasterize_shared(inputs: Inputs, shared: Shared, o: SharedUVOptions) -> Shar
 
 def warp_textures(inputs: Inputs, decoded: Decoded, shared: Shared, o: TextureOptions, timer) -> Warped:
     """Both colour textures, then the material's other inputs, warped into the shared map."""
+    from .warp.gutter import unpremultiply
+    from .warp.resample import warp_texture
     colour = {}
     with timer.step("warp", "warping both textures into the shared map"):
         for role, mesh, img in (("source", inputs.source, decoded.source), ("target", inputs.target, decoded.target)):
@@ -306,6 +385,9 @@ def _at_texels(shared: Shared, grid) -> tuple | None:
 
 
 def _warp_inputs(inputs: Inputs, decoded: Decoded, shared: Shared, o: TextureOptions, timer) -> list[Channel]:
+    from .material.inputs import morph_channels
+    from .warp.transfer import normal_turns
+
     src, tgt = inputs.source, inputs.target
     if not (src.material or tgt.material):
         return []
@@ -330,6 +412,7 @@ def _warp_inputs(inputs: Inputs, decoded: Decoded, shared: Shared, o: TextureOpt
 def shape_path(inputs: Inputs, o: AnimationOptions, timer) -> Shape:
     """The points at every frame on the rotation-aware path (``--interpolation arap``), thinned
     to the samples USD's linear interpolation cannot stand in for; linear: two samples."""
+    from .shape.path import ArapPath, is_closed, path_figures, thin_samples
     src, tgt = inputs.source, inputs.target
     if o.interpolation == "linear":
         return Shape(figures={"interpolation": "linear", "samples": 2})
@@ -356,6 +439,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
                  o: MorphOptions, run: Run) -> tuple[TextureSet, str]:
     """Name the textures, stage them and the stage, verify them in a fresh process, commit in
     one rename. Returns the texture set (with its folder) and the job digest on the stage."""
+    from .write.textures import write_textures
     src, timer = inputs.source, run.timer
     textures = texture_set(*o.animation.frames, o.animation.fallback_keys,
                            [ch.name for ch in warped.extra if ch.textured], shared.used, decoded.layout, decoded.opacity)

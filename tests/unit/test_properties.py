@@ -130,3 +130,23 @@ def test_every_one_field_mutation_is_rejected_with_the_right_error(fields, mutat
         assert "a.usdc" in exc.message or mutation == "extra point"
         return
     raise AssertionError(f"{mutation} was accepted")
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-1e3, 1e3, allow_nan=False), min_size=4, max_size=4))
+def test_closed_form_singular_values_are_numpys(entries):
+    from usdmorph.triangles import singular_values_2x2
+
+    m = np.array(entries, dtype=np.float64).reshape(1, 2, 2)
+    expected = np.linalg.svd(m, compute_uv=False)
+    np.testing.assert_allclose(singular_values_2x2(m), expected, rtol=1e-9, atol=1e-9 * max(1.0, float(np.abs(m).max())))
+
+
+def test_the_srgb_table_is_the_formula_and_only_serves_values_on_the_levels():
+    from usdmorph import channels
+
+    for levels in (255, 65535):
+        on = np.arange(levels + 1, dtype=np.float32) * np.float32(1.0 / levels)  # as a decoder scales
+        np.testing.assert_allclose(channels.srgb_to_linear(on, levels), channels._srgb_formula(on), rtol=0, atol=3e-7)
+    off = np.linspace(0, 1, 1001, dtype=np.float32)  # between the levels: the formula itself
+    assert np.array_equal(channels.srgb_to_linear(off, 255), channels._srgb_formula(off))

@@ -1,5 +1,7 @@
 """Raster and warp invariants, and fidelity against exact answers from analytic textures."""
 
+import os
+
 import numpy as np
 import pytest
 from builders import analytic, analytic_image, grid_mesh, similarity
@@ -283,3 +285,21 @@ def test_cross_fade_is_the_linear_blend():
         np.testing.assert_allclose(cross_fade(a, b, w), (1 - w) * a + w * b, rtol=1e-6, atol=1e-7)
     buf = np.empty_like(a)
     assert cross_fade(a, b, 0.5, out=buf) is buf
+
+
+def test_the_preload_loads_cached_kernels_without_compiling_them(tmp_path):
+    """pipeline._preload's head start: a kernel's machine code comes from numba's cache (a hit,
+    no compile) before its first call."""
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    first = ("import numpy as np; from usdmorph.shape.path import _walk_branches as f; "
+             "f(np.arange(2), np.array([-9999, 0]), np.ones((2, 3)), np.ones((2, 3)), np.zeros((2, 3)))")
+    subprocess.run([sys.executable, "-c", first], check=True, env=env)
+    second = ("from usdmorph.shape.path import _walk_branches as f; assert not f.overloads; "
+              "from usdmorph.warp.preload import load_cached_kernels; load_cached_kernels(); "
+              "print(len(f.overloads), sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))")
+    out = subprocess.run([sys.executable, "-c", second], check=True, env=env, capture_output=True, text=True).stdout
+    overloads, hits, misses = (int(v) for v in out.split())
+    assert overloads == 1 and hits == 1 and misses == 0

@@ -192,11 +192,14 @@ def _read_texture(path: str, origin: str = "", color_space: str = "auto", data: 
                      and not spec.get_string_attribute(STRAIGHT_ALPHA_KEY).startswith("straight"))
     colour = pixels[..., : channels.colour_count(layout)]
     a = pixels[..., -1:] if alpha else None
-    if premultiplied and mode == "srgb":
+    divided = premultiplied and mode == "srgb"
+    if divided:
         colour = np.where(a > channels.TRANSPARENT, colour / np.maximum(a, channels.TRANSPARENT), 0.0)
         premultiplied = False
     if mode == "srgb":
-        colour = srgb_to_linear(colour)
+        # an integer image not divided by its alpha holds only its levels: the table's speed
+        levels = {oiio.UINT8: 255, oiio.UINT16: 65535}.get(spec.format.basetype, 0) if not divided else 0
+        colour = srgb_to_linear(colour, levels)
     if data:  # as stored
         values = pixels
     elif alpha:

@@ -20,7 +20,7 @@ import numba
 import numpy as np
 
 from ..tolerances import TINY
-from ..triangles import edge_matrix, inverse_2x2
+from ..triangles import edge_matrix, inverse_2x2, singular_values_2x2
 
 #: relative weight of the pull towards the linear blend: fixes each chart's translation
 REGULARISATION = 1e-9
@@ -50,12 +50,12 @@ def gradient_basis(rest: np.ndarray, area: np.ndarray) -> np.ndarray:
     inv, _ok = inverse_2x2(edge_matrix(rest))
     inv[area <= 0] = 0.0
     base = np.array([[-1.0, -1.0], [1.0, 0.0], [0.0, 1.0]])
-    return np.einsum("ij,tjk->tik", base, inv)
+    return base @ inv
 
 
 def jacobians(tri_st: np.ndarray, grad: np.ndarray) -> np.ndarray:
     """(t, 2, 2) Jacobians of the maps rest -> tri_st."""
-    return np.einsum("tji,tjk->tik", tri_st, grad)
+    return np.swapaxes(tri_st, 1, 2) @ grad
 
 
 def triangle_adjacency(tri_values: np.ndarray):
@@ -129,7 +129,7 @@ MAX_SCALE_RATIO = 10.0
 
 def plausible(jac: np.ndarray, labels: np.ndarray, count: int, weight: np.ndarray) -> np.ndarray:
     """(t,) bool: triangles whose Jacobian (rest -> map) is no outlier of its chart."""
-    sv = np.linalg.svd(jac, compute_uv=False)
+    sv = singular_values_2x2(jac)
     s1, s2 = sv[:, 0], sv[:, 1]
     scale = np.sqrt(np.maximum(s1 * s2, 0.0))
     ok = (s2 > 0) & (s1 <= MAX_ANISOTROPY * np.maximum(s2, TINY))
@@ -149,7 +149,7 @@ def ideal_jacobians(j_src: np.ndarray, j_tgt: np.ndarray, good_src: np.ndarray, 
     out = (1.0 - blend) * j_src + blend * j_tgt
     both = good_src & good_tgt
     if np.any(both):
-        a = np.einsum("tij,tjk->tik", j_tgt[both], inverse_2x2(j_src[both])[0])  # source shape -> target shape
+        a = j_tgt[both] @ inverse_2x2(j_src[both])[0]  # source shape -> target shape
         gamma = np.arctan2(a[:, 1, 0] - a[:, 0, 1], a[:, 0, 0] + a[:, 1, 1])
         if unwrap is not None:
             full = np.zeros(len(both))
@@ -167,7 +167,7 @@ def ideal_jacobians(j_src: np.ndarray, j_tgt: np.ndarray, good_src: np.ndarray, 
         mid[:, 1, 1] += 1.0 - blend
         ct, st = np.cos(blend * gamma), np.sin(blend * gamma)
         rot = np.stack([np.stack([ct, -st], axis=1), np.stack([st, ct], axis=1)], axis=1)
-        out[both] = np.einsum("tij,tjk,tkl->til", rot, mid, j_src[both])
+        out[both] = rot @ mid @ j_src[both]
     only_src = good_src & ~good_tgt
     only_tgt = good_tgt & ~good_src
     out[only_src] = j_src[only_src]
@@ -185,8 +185,8 @@ def _rotation_of(m: np.ndarray) -> np.ndarray:
 def turned_like(turn: np.ndarray, shape: np.ndarray) -> np.ndarray:
     """(t, 2, 2): the stretch of ``shape`` with the rotation of ``turn`` (polar decompositions)."""
     r_shape = _rotation_of(shape)
-    stretch = np.einsum("tji,tjk->tik", r_shape, shape)  # R^T J
-    return np.einsum("tij,tjk->tik", _rotation_of(turn), stretch)
+    stretch = np.swapaxes(r_shape, 1, 2) @ shape  # R^T J
+    return _rotation_of(turn) @ stretch
 
 
 def solve(tri_values: np.ndarray, count: int, grad: np.ndarray, weight: np.ndarray, ideal: np.ndarray,
@@ -197,11 +197,12 @@ def solve(tri_values: np.ndarray, count: int, grad: np.ndarray, weight: np.ndarr
     from scipy.sparse.linalg import splu
 
     w = np.asarray(weight, dtype=np.float64)
-    local = np.einsum("t,tik,tjk->tij", w, grad, grad)  # (t, 3, 3)
+    weighted = grad * w[:, None, None]
+    local = weighted @ np.swapaxes(grad, 1, 2)  # (t, 3, 3)
     rows = np.repeat(tri_values, 3, axis=1).reshape(-1)
     cols = np.tile(tri_values, (1, 3)).reshape(-1)
     lap = coo_matrix((local.reshape(-1), (rows, cols)), shape=(count, count)).tocsc()
-    rhs_local = np.einsum("t,tik,tck->tic", w, grad, ideal)  # (t, 3, 2): G (w ideal row c)
+    rhs_local = weighted @ np.swapaxes(ideal, 1, 2)  # (t, 3, 2): G (w ideal row c)
     flat = tri_values.reshape(-1)
     rhs = np.stack([np.bincount(flat, weights=rhs_local[..., c].reshape(-1), minlength=count) for c in (0, 1)], axis=1)
     diag = lap.diagonal()

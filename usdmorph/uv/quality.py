@@ -16,7 +16,7 @@ import numpy as np
 
 from ..raster import coverage_count
 from ..tolerances import TINY
-from ..triangles import degenerate_mask, edge_matrix, inverse_2x2, signed_areas
+from ..triangles import degenerate_mask, edge_matrix, inverse_2x2, signed_areas, singular_values_2x2
 
 
 def _weighted_quantile(x: np.ndarray, w: np.ndarray, q: float) -> float:
@@ -40,8 +40,8 @@ def _stats(x: np.ndarray, w: np.ndarray) -> dict:
 def distortion(shared_tri: np.ndarray, input_tri: np.ndarray, weight: np.ndarray) -> dict:
     """Angle and area distortion of the shared map against one input map (module docstring)."""
     ok = ~degenerate_mask(shared_tri) & ~degenerate_mask(input_tri)
-    m = np.einsum("tij,tjk->tik", edge_matrix(shared_tri[ok]), inverse_2x2(edge_matrix(input_tri[ok]))[0])  # input -> shared
-    sv = np.linalg.svd(m, compute_uv=False)
+    m = edge_matrix(shared_tri[ok]) @ inverse_2x2(edge_matrix(input_tri[ok]))[0]  # input -> shared
+    sv = singular_values_2x2(m)
     s1, s2 = sv[:, 0], np.maximum(sv[:, 1], TINY)
     w = weight[ok]
     det = np.abs(signed_areas(shared_tri[ok])) / np.abs(signed_areas(input_tri[ok]))

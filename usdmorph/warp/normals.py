@@ -26,7 +26,7 @@ def tangent_turns(shared_tri_st: np.ndarray, input_tri_st: np.ndarray) -> np.nda
     reflection. A tangent-space normal's (x, y) turns with it: the tangent frame follows
     d P / d st, so if st' = J st then (x', y') = U (x, y). Identity where a triangle is flat."""
     inv, ok = inverse_2x2(edge_matrix(np.asarray(input_tri_st, dtype=np.float64)), tol=SINGULAR_ST_FRAME)
-    j = np.einsum("tij,tjk->tik", edge_matrix(np.asarray(shared_tri_st, dtype=np.float64)), inv)
+    j = edge_matrix(np.asarray(shared_tri_st, dtype=np.float64)) @ inv
     det = j[:, 0, 0] * j[:, 1, 1] - j[:, 0, 1] * j[:, 1, 0]
     turn = np.arctan2(j[:, 1, 0] - j[:, 0, 1], j[:, 0, 0] + j[:, 1, 1])  # rotations: [[c, -s], [s, c]]
     flip = np.arctan2(j[:, 1, 0] + j[:, 0, 1], j[:, 0, 0] - j[:, 1, 1])  # reflections: [[c, s], [s, -c]]
@@ -51,7 +51,7 @@ def tangent_frames(tri_points: np.ndarray, tri_st: np.ndarray):
     p = np.asarray(tri_points, dtype=np.float64)
     e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
     inv, ok = inverse_2x2(edge_matrix(np.asarray(tri_st, dtype=np.float64)), tol=SINGULAR_ST_FRAME)
-    d = np.einsum("tij,tjk->tik", np.stack([e1, e2], axis=2), inv)  # columns dP/ds, dP/dt
+    d = np.stack([e1, e2], axis=2) @ inv  # columns dP/ds, dP/dt
     n = np.cross(e1, e2)
     n_len = np.linalg.norm(n, axis=1)
     n = n / np.where(n_len > ZERO_LENGTH, n_len, 1.0)[:, None]
