@@ -7,6 +7,7 @@ group it needs (``options.py``) and returns a small frozen result; the math belo
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import tempfile
@@ -31,7 +32,7 @@ from .read import image_read
 from .read.inputs import read_meshes
 from .read.textures import atlas_side, read_colour
 from .runtime import progress
-from .runtime.isolate import DEFAULT_TIMEOUT_S, run_isolated
+from .runtime.isolate import DEFAULT_TIMEOUT_S, Child
 from .udim import tiles_used, udim_layout
 from .write import commit, digest, schema
 from .write.plan import correspondence_attributes, rel, stage_plan
@@ -440,6 +441,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
     """Name the textures, stage them and the stage, verify them in a fresh process, commit in
     one rename. Returns the texture set (with its folder) and the job digest on the stage."""
     from .write.textures import write_textures
+
     src, timer = inputs.source, run.timer
     textures = texture_set(*o.animation.frames, o.animation.fallback_keys,
                            [ch.name for ch in warped.extra if ch.textured], shared.used, decoded.layout, decoded.opacity)
@@ -448,7 +450,9 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
     commit.check_free_space(output, int(len(files) * shared.size * shared.size * len(decoded.layout) * bytes_per)
                             + 64 * (len(src.points) + len(src.face_indices)) + (1 << 20))
     exr = replace(o.textures, half=decoded.half)
-    with commit.Staging(output) as staging:
+    # the verifier's interpreter and libraries load while the files are written
+    verifier = Child("usdmorph.write.verify") if o.run.isolate else contextlib.nullcontext()
+    with verifier, commit.Staging(output) as staging:
         with timer.step("write", f"writing {output} and {len(files)} EXRs"):
             sources = {"source": decoded.source.path, "target": decoded.target.path}
             write_textures(staging, textures, warped.colour, sources, warped.extra, shared.grid, shared.size, exr)
@@ -467,7 +471,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
             check = dict(stage_path=staging.stage_path, textures=staged, size=(shared.size, shared.size),
                          samples=0 if plan.encoding == "blendshape" else len(plan.samples()))
             if o.run.isolate:
-                run_isolated("usdmorph.write.verify", "verify_staged", check, what="verifying", path=output,
+                verifier.run("verify_staged", check, what="verifying", path=output,
                              timeout=o.run.read_timeout or DEFAULT_TIMEOUT_S)
             else:
                 verify_staged(**check)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import signal
 import sys
 import traceback
@@ -79,4 +80,18 @@ def build_parser():
 
 
 def entry() -> None:
-    sys.exit(main())
+    """The ``usdmorph`` command. Once its work is done and said (every output committed, the
+    report written, the streams flushed), the process ends without the interpreter's teardown:
+    half a second of freeing arrays and unloading USD, numba and OpenImageIO that nothing
+    needs (a library's own call to main() still returns normally). ``batch`` ends normally:
+    its cluster's workers are shut down by the interpreter's exit handlers."""
+    code = main()
+    if len(sys.argv) > 1 and sys.argv[1] == "batch":
+        sys.exit(code)
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing left to say there
+            pass
+    os._exit(code)

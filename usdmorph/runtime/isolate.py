@@ -95,8 +95,12 @@ def read_budget(paths) -> tuple[float, int]:
     return round(seconds, 1), memory
 
 
-def child_main() -> None:
-    """The child's side: a pickled job on stdin, a pickled answer on the original stdout."""
+def child_main(ahead: str = "") -> None:
+    """The child's side: a pickled job on stdin, a pickled answer on the original stdout.
+    ``ahead``: a module to import while the job has not come yet (a ``Child`` started early)."""
+    if ahead:
+        with contextlib.suppress(Exception):  # the job's own import reports any failure
+            importlib.import_module(ahead)
     job = pickle.load(sys.stdin.buffer)
     answer_fd = os.dup(1)
     fd = os.open(job["stderr_path"], os.O_WRONLY | os.O_APPEND)
@@ -156,36 +160,63 @@ def run_isolated(module: str, func: str, kwargs: dict, *, what: str, path: str,
     A crash, a timeout or running out of memory in the child raises a ``UsdMorphError``
     naming the file; the child's own ``UsdMorphError`` is raised as it is.
     """
-    memory_mb = default_memory_mb() if memory_mb is None else memory_mb
-    err_fd, err_path = tempfile.mkstemp(prefix="usdmorph-child-", suffix=".log")
-    os.close(err_fd)
-    job = pickle.dumps({"module": module, "func": func, "kwargs": kwargs, "memory_mb": memory_mb,
-                        "stderr_path": err_path, "sys_path": [p or os.getcwd() for p in sys.path]})
-    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    code = f"import sys; sys.path.insert(0, {here!r}); from usdmorph.runtime.isolate import child_main; child_main()"
-    try:
+    with Child(module) as child:
+        return child.run(func, kwargs, what=what, path=path, timeout=timeout, memory_mb=memory_mb)
+
+
+class Child:
+    """A child process started before its job is known, so that its interpreter and the
+    libraries of ``module`` load while this process does other work (the verifier starts as
+    the files are being written). ``run`` sends the job once; leaving the ``with`` block kills
+    a child that was never given one."""
+
+    def __init__(self, module: str):
+        here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        code = (f"import sys; sys.path.insert(0, {here!r}); from usdmorph.runtime.isolate import child_main; "
+                f"child_main({module!r})")
+        self.module = module
         # one BLAS thread: the child does no linear algebra, and each of OpenBLAS's threads maps
         # buffers that count against the address-space cap
         env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
-        proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                stderr=subprocess.DEVNULL, close_fds=True, env=env)
+        self.proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.DEVNULL, close_fds=True, env=env)
+
+    def __enter__(self) -> Child:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.proc.returncode is None:
+            self.proc.kill()
+            with contextlib.suppress(Exception):
+                self.proc.communicate()
+
+    def run(self, func: str, kwargs: dict, *, what: str, path: str, timeout: float = DEFAULT_TIMEOUT_S,
+            memory_mb: int | None = None):
+        """``self.module.func(**kwargs)`` in the child (see ``run_isolated``)."""
+        memory_mb = default_memory_mb() if memory_mb is None else memory_mb
+        err_fd, err_path = tempfile.mkstemp(prefix="usdmorph-child-", suffix=".log")
+        os.close(err_fd)
+        job = pickle.dumps({"module": self.module, "func": func, "kwargs": kwargs, "memory_mb": memory_mb,
+                            "stderr_path": err_path, "sys_path": [p or os.getcwd() for p in sys.path]})
+        proc = self.proc
         try:
-            out, _ = proc.communicate(job, timeout=timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.communicate()
-            raise _child_failure(InputError(
-                f"{what} {quote_path(path)} did not finish within {timeout:g} s and was stopped; the file may be "
-                "corrupt or hostile (e.g. nested without end). Re-export it, or raise --read-timeout if it is just large."
-            )) from None
-        except BaseException:  # SIGTERM, Ctrl-C: never leave the child behind
-            proc.kill()
-            proc.wait()
-            raise
-        return _answer(proc.returncode, out, what=what, path=path, memory_mb=memory_mb, err_path=err_path)
-    finally:
-        with contextlib.suppress(OSError):
-            os.remove(err_path)
+            try:
+                out, _ = proc.communicate(job, timeout=timeout)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.communicate()
+                raise _child_failure(InputError(
+                    f"{what} {quote_path(path)} did not finish within {timeout:g} s and was stopped; the file may be "
+                    "corrupt or hostile (e.g. nested without end). Re-export it, or raise --read-timeout if it is just large."
+                )) from None
+            except BaseException:  # SIGTERM, Ctrl-C: never leave the child behind
+                proc.kill()
+                proc.wait()
+                raise
+            return _answer(proc.returncode, out, what=what, path=path, memory_mb=memory_mb, err_path=err_path)
+        finally:
+            with contextlib.suppress(OSError):
+                os.remove(err_path)
 
 
 def _last_words(err_path: str) -> str:
