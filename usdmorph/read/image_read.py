@@ -178,7 +178,8 @@ def _read_texture(path: str, origin: str = "", color_space: str = "auto", data: 
     if not np.all(np.isfinite(pixels)):
         pixels = np.nan_to_num(pixels, nan=0.0, posinf=65504.0, neginf=-65504.0)
     picked, layout = _select_channels(tuple(spec.channelnames), where, data)
-    pixels = pixels[..., picked]
+    # the channels in file order from the first (R, G, B, A as most files hold them): a view, no copy
+    pixels = pixels[..., : len(picked)] if picked == list(range(len(picked))) else pixels[..., picked]
     is_integer = spec.format.basetype in (oiio.UINT8, oiio.UINT16, oiio.INT8, oiio.INT16)
     mode = color_space.lower()
     if mode == "auto":
