@@ -257,7 +257,7 @@ def interleaved(size: int, cells: int, runs: int) -> dict:
         numba.set_num_threads(threads)
         cv2.setNumThreads(threads)
         row[f"kernel_bilinear_preallocated_{threads}t_s"] = median(
-            lambda: resample._sample(cov.tri_id, cov.bary, src, jac, subs, tex, 0, 0, 1, 1, out))
+            lambda: resample._sample(cov.tri_id, cov.inside, cov.bary, src, jac, subs, tex, 0, 0, 1, 1, out))
         row[f"cv2_linear_preallocated_{threads}t_s"] = median(
             lambda: cv2.remap(tex, mx, my, cv2.INTER_LINEAR, dst=out, borderMode=cv2.BORDER_REFLECT))
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

@@ -216,33 +216,50 @@ def _bicubic_into(texture, px, py, out, y, x, lo):
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _sample(tri_id, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, radius, out, lo=0.0):
+def _sample(tri_id, inside, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, radius, out, lo=0.0):
     """Per output texel: the same barycentric point of the input triangle (thesis eq. 3.11),
     looked up with the filter; where the shared map shrinks the texture, the ``subs[k]`` x
     ``subs[k]`` sub-samples of triangle k, spread over the texel's footprint through its
-    Jacobian ``jac`` (t, 2, 2) (input texels per output texel), are averaged."""
+    Jacobian ``jac`` (t, 2, 2) (input texels per output texel), are averaged.
+
+    Along a row, inside one triangle (``inside``: the texel centre lies in it), the input
+    point moves by the Jacobian's first column from texel to texel: it is found from the
+    barycentrics once per run and stepped after (float64, exact to 1e-12 texels over a
+    4096-texel run, where the float32 barycentrics carry 1e-4)."""
     h, w = tri_id.shape
     th, tw, ch = texture.shape
     for y in numba.prange(h):
         acc = np.zeros(ch)
         wx = np.zeros(8)
         wy = np.zeros(8)
+        last = -1
+        px = 0.0
+        py = 0.0
         for x in range(w):
             k = tri_id[y, x]
             if k < 0:
+                last = -1
                 continue
-            s = bary[y, x, 0] * src_tri_st[k, 0, 0] + bary[y, x, 1] * src_tri_st[k, 1, 0] + bary[y, x, 2] * src_tri_st[k, 2, 0]
-            t = bary[y, x, 0] * src_tri_st[k, 0, 1] + bary[y, x, 1] * src_tri_st[k, 1, 1] + bary[y, x, 2] * src_tri_st[k, 2, 1]
-            px = s * tw - 0.5
-            py = (1.0 - t) * th - 0.5
-            for cc in range(ch):
-                acc[cc] = 0.0
+            if k == last and inside[y, x]:
+                px += jac[k, 0, 0]
+                py += jac[k, 1, 0]
+            else:
+                s = (bary[y, x, 0] * src_tri_st[k, 0, 0] + bary[y, x, 1] * src_tri_st[k, 1, 0]
+                     + bary[y, x, 2] * src_tri_st[k, 2, 0])
+                t = (bary[y, x, 0] * src_tri_st[k, 0, 1] + bary[y, x, 1] * src_tri_st[k, 1, 1]
+                     + bary[y, x, 2] * src_tri_st[k, 2, 1])
+                px = s * tw - 0.5
+                py = (1.0 - t) * th - 0.5
+                # a run starts at a texel inside a triangle whose Jacobian is known
+                last = k if inside[y, x] and (jac[k, 0, 0] != 0.0 or jac[k, 1, 0] != 0.0) else -1
             n = subs[k]
             if n <= 1 and kind == 1:
                 _bilinear_into(texture, px, py, wrap_s, wrap_t, out, y, x)
                 continue
             if n <= 1 and kind == 2 and _bicubic_into(texture, px, py, out, y, x, lo):
                 continue
+            for cc in range(ch):
+                acc[cc] = 0.0
             if n <= 1:
                 _lookup(texture, px, py, kind, radius, wrap_s, wrap_t, acc, wx, wy)
                 for cc in range(ch):  # negative lobes of the sharp filters must not make negative light
@@ -349,8 +366,8 @@ def warp_texture(
         if not hit.all():  # a Coverage made without its offsets
             offsets = _nearest_known(hit)
     out = np.empty((h, w, tex.shape[2]), dtype=np.float32)  # every texel is sampled or filled
-    _sample(coverage.tri_id, coverage.bary, src, jac, subs, tex, _WRAP_CODE[wrap[0]], _WRAP_CODE[wrap[1]],
-            kind, radius, out, -np.inf if signed else 0.0)
+    _sample(coverage.tri_id, coverage.inside, coverage.bary, src, jac, subs, tex, _WRAP_CODE[wrap[0]],
+            _WRAP_CODE[wrap[1]], kind, radius, out, -np.inf if signed else 0.0)
     if at_texels is not None and len(at_texels[0]):
         texels, st = at_texels
         out.reshape(-1, tex.shape[2])[texels] = sample_at(tex, st, wrap, filter, signed)
@@ -372,7 +389,8 @@ def sample_at(texture: np.ndarray, st: np.ndarray, wrap: tuple[str, str] = ("rep
     bary = np.zeros((1, k, 3), dtype=np.float32)
     bary[..., 0] = 1.0
     kind, radius = _KERNEL[filter]
-    _sample(np.arange(k, dtype=np.int32)[None, :], bary, np.ascontiguousarray(corners), np.zeros((k, 2, 2)),
+    _sample(np.arange(k, dtype=np.int32)[None, :], np.zeros((1, k), dtype=np.bool_), bary,
+            np.ascontiguousarray(corners), np.zeros((k, 2, 2)),
             np.ones(k, dtype=np.int32), tex, _WRAP_CODE[wrap[0]], _WRAP_CODE[wrap[1]], kind, radius, out,
             -np.inf if signed else 0.0)
     return out[0]
