@@ -50,7 +50,7 @@ log = logging.getLogger("usdmorph")
 #: the steps' modules (numba's kernels, scipy), imported by ``_preload``
 STEP_MODULES = ("usdmorph.correspond.match", "usdmorph.material.inputs", "usdmorph.shape.path",
                 "usdmorph.uv.shared_map", "usdmorph.warp.coverage", "usdmorph.warp.gutter", "usdmorph.warp.resample",
-                "usdmorph.warp.seams", "usdmorph.warp.transfer", "usdmorph.write.textures")
+                "usdmorph.warp.seams", "usdmorph.warp.transfer", "usdmorph.warp.half", "usdmorph.write.textures")
 
 
 @dataclass

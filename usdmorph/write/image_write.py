@@ -13,7 +13,6 @@ from .. import channels
 from ..channels import linear_to_srgb
 from ..errors import WriteError, quote_path, safe_text
 from ..read.image_read import STRAIGHT_ALPHA_KEY, _oiio_error
-from ..warp.half import to_half_planes
 
 TILE = 64
 
@@ -44,6 +43,8 @@ def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = N
         header[key] = str(value)
 
     if half:  # one compiled pass over the pixels (twice numpy's speed on two cores)
+        from ..warp.half import to_half_planes  # numba: not for the verifier, which only reads
+
         planes = list(to_half_planes(data))
     else:
         planes = [np.ascontiguousarray(data[..., i]) for i in range(len(names))]
