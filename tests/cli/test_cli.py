@@ -333,3 +333,37 @@ def test_skip_unchanged(tmp_path, samples, capsys):
     (tmp_path / "x.usdc").write_bytes(b"not ours")
     code, _o, err = run([*_box(samples), "-o", tmp_path / "x.usdc", "--skip-unchanged"], capsys)
     assert code == 73 and "--force" in err  # not made by usdmorph: never replaced unasked
+
+
+def test_the_extension_modules_load_before_sigterm_becomes_an_exception(tmp_path):
+    """A SIGTERM raised as an exception inside an extension module's initialisation became a
+    SystemError that the USD library's import code swallowed, and the run went on deaf to it
+    (2 of 30 runs signalled 0.15-0.7 s after their start; 0 of 70 since). The pipeline, and
+    with it USD's, OpenImageIO's and OpenEXR's modules, is imported before the handler is set."""
+    probe = (
+        "import signal, sys\n"
+        "real = signal.signal\n"
+        "def spy(sig, handler):\n"
+        "    if sig == signal.SIGTERM and callable(handler):\n"
+        "        print('pipeline imported:', 'usdmorph.pipeline' in sys.modules, 'UsdGeom:', 'pxr.UsdGeom' in sys.modules)\n"
+        "    return real(sig, handler)\n"
+        "signal.signal = spy\n"
+        "from usdmorph.cli import main\n"
+        f"sys.exit(main(['{tmp_path}/a.usda', '{tmp_path}/b.usda', '-o', '{tmp_path}/m.usdc']))\n")
+    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert proc.returncode == 66, proc.stderr  # the inputs do not exist: refused, after the handler
+    assert "pipeline imported: True UsdGeom: True" in proc.stdout
+
+
+def test_a_terminated_wrapped_by_a_library_still_reads_as_terminated():
+    from usdmorph.cli import _terminated_inside
+    from usdmorph.runtime.lifecycle import Terminated
+
+    try:
+        try:
+            raise Terminated()
+        except Terminated as inner:
+            raise SystemError("initialization of _usdGeom raised unreported exception") from inner
+    except SystemError as exc:
+        assert _terminated_inside(exc)
+    assert not _terminated_inside(ValueError("a bug"))

@@ -9,6 +9,7 @@ SHEET.png`` (``preview/render.py``). Each verb module has ``parser()`` (rendered
 
 from __future__ import annotations
 
+import importlib
 import json
 import logging
 import os
@@ -39,6 +40,14 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:
         print(exc, file=sys.stderr)
         return int(ExitCode.USAGE)
+    # the libraries' extension modules load before SIGTERM becomes an exception: one raised
+    # inside an extension's initialisation turns into a SystemError, which the USD library's
+    # own import code can swallow (the run then went on, deaf to the signal). Until the
+    # handler is set, SIGTERM ends the process outright, before anything is written.
+    if hasattr(VERBS[verb], "early"):
+        VERBS[verb].early(args)
+    for name in getattr(VERBS[verb], "IMPORTS_FIRST", ()):
+        importlib.import_module(name)
     previous = signal.signal(signal.SIGTERM, on_sigterm) if main_thread() else None
     if not die_with_parent():
         print(f"usdmorph: error: terminated; {_UNDONE[verb]}", file=sys.stderr)
@@ -61,6 +70,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"usdmorph: error: terminated; {_UNDONE[verb]}", file=sys.stderr)
         return int(ExitCode.TERMINATED)
     except Exception as exc:  # noqa: BLE001 - a bug: say so, keep the traceback optional
+        if _terminated_inside(exc):  # SIGTERM landed inside a library's call, which wrapped it
+            print(f"usdmorph: error: terminated; {_UNDONE[verb]}", file=sys.stderr)
+            return int(ExitCode.TERMINATED)
         if args.traceback:
             traceback.print_exc()
         logger.debug("internal error", exc_info=True)
@@ -72,6 +84,17 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, previous)
         for h in logging.getLogger("usdmorph").handlers:
             h.flush()
+
+
+def _terminated_inside(exc: BaseException) -> bool:
+    """Whether ``exc`` wraps a ``Terminated`` (a SystemError from an extension module that was
+    running when the signal's exception was raised)."""
+    seen = 0
+    while exc is not None and seen < 16:
+        if isinstance(exc, Terminated):
+            return True
+        exc, seen = exc.__cause__ or exc.__context__, seen + 1
+    return False
 
 
 def build_parser():

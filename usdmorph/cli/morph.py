@@ -8,6 +8,20 @@ import logging
 from ..errors import ExitCode
 from ..options import MorphOptions, from_namespace, morph_parser
 
+#: imported before the SIGTERM handler is set (``cli.main``): the pipeline and, through it, the
+#: USD, OpenImageIO and OpenEXR extension modules the run's main thread uses
+IMPORTS_FIRST = ("usdmorph.pipeline",)
+
+
+def early(args: argparse.Namespace) -> None:
+    """Before the imports (``cli.main``): start the reader's child, so its interpreter and USD
+    load while this process imports the pipeline and takes the output's lock. Not for
+    --skip-unchanged, which may need no reading at all."""
+    if not getattr(args, "skip_unchanged", False):
+        from ..read.inputs import start_reader
+
+        start_reader()
+
 
 def parser() -> argparse.ArgumentParser:
     return morph_parser()

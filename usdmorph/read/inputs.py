@@ -8,12 +8,28 @@ import os
 
 from ..errors import UsdMorphError, quote_path
 from ..model import MeshData
-from ..runtime.isolate import read_budget, run_isolated
+from ..runtime.isolate import Child, read_budget, run_isolated
 
 log = logging.getLogger("usdmorph")
 
 #: what the child runs: ``read/usd_mesh.read_inputs``
 READER = ("usdmorph.read.usd_mesh", "read_inputs")
+
+#: a reader child started ahead (``start_reader``), waiting for its job
+_ahead: list[Child] = []
+
+
+def start_reader() -> None:
+    """Start the reader's child process now, so its interpreter and the USD library load while
+    this process imports the pipeline and takes the output's lock (the command line calls it
+    once it has parsed the options). The next ``read_meshes`` gives it its job; a child never
+    given one ends when this process does (its job's pipe closes)."""
+    if not _ahead:
+        _ahead.append(Child(READER[0]))
+
+
+def _take_ahead() -> Child | None:
+    return _ahead.pop() if _ahead else None
 
 
 def read_meshes(source: str, target: str, read, run, scratch: str) -> tuple[MeshData, MeshData, list[str]]:
@@ -23,7 +39,10 @@ def read_meshes(source: str, target: str, read, run, scratch: str) -> tuple[Mesh
                   time=read.time, uv_primvar=read.uv_primvar, source_texture=read.source_texture,
                   target_texture=read.target_texture, source_colorspace=read.source_colorspace,
                   target_colorspace=read.target_colorspace, scratch=scratch)
+    ahead = _take_ahead()
     if not run.isolate:
+        if ahead is not None:
+            ahead.__exit__(None, None, None)
         from .usd_mesh import read_inputs
 
         return read_inputs(**kwargs)
@@ -31,17 +50,19 @@ def read_meshes(source: str, target: str, read, run, scratch: str) -> tuple[Mesh
     timeout = seconds if run.read_timeout is None else run.read_timeout
     memory_mb = memory_mb if run.read_memory_mb is None else run.read_memory_mb
     log.debug("reading with a budget of %g s and %d MiB of address space", timeout, memory_mb)
-    return _read_isolated(kwargs, timeout, memory_mb)
+    return _read_isolated(kwargs, timeout, memory_mb, ahead)
 
 
-def _read_isolated(kwargs: dict, timeout: float, memory_mb: int | None):
-    """Read both inputs in a child; when it crashes or hangs on two different files, read the
-    source alone once more, so the message names the file that did it."""
+def _read_isolated(kwargs: dict, timeout: float, memory_mb: int | None, ahead: Child | None = None):
+    """Read both inputs in a child (``ahead`` when one was started early); when it crashes or
+    hangs on two different files, read the source alone once more, so the message names the
+    file that did it."""
     source, target = kwargs["source"], kwargs["target"]
     same = os.path.realpath(source) == os.path.realpath(target)
     which = source if same else f"{source}' and '{target}"
     try:
-        return run_isolated(*READER, kwargs, what="reading", path=which, timeout=timeout, memory_mb=memory_mb)
+        with ahead or Child(READER[0]) as child:
+            return child.run(READER[1], kwargs, what="reading", path=which, timeout=timeout, memory_mb=memory_mb)
     except UsdMorphError as exc:
         if same or not getattr(exc, "child_failure", False):
             raise
