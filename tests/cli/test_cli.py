@@ -367,3 +367,30 @@ def test_a_terminated_wrapped_by_a_library_still_reads_as_terminated():
     except SystemError as exc:
         assert _terminated_inside(exc)
     assert not _terminated_inside(ValueError("a bug"))
+
+
+def test_a_refused_run_leaves_no_reader_child_waiting(tmp_path, samples):
+    """cli's morph.early starts the reader's child before the imports; a run refused before
+    reading (here: the output exists, no --force) ends it instead of leaving it idle in the
+    calling process."""
+    from usdmorph.cli import main
+    from usdmorph.read import inputs
+
+    out = tmp_path / "m.usdc"
+    out.write_text("#usda 1.0\n")
+    started = []
+    real = inputs.Child
+
+    class Spy(real):
+        def __init__(self, module):
+            super().__init__(module)
+            started.append(self)
+
+    inputs.Child = Spy
+    try:
+        code = main([*_box(samples), "-o", str(out), "-q"])
+    finally:
+        inputs.Child = real
+    assert code == 73
+    assert len(started) == 1 and not inputs._ahead
+    assert started[0].proc.poll() is not None  # ended, not waiting for a job

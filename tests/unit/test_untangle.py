@@ -62,9 +62,13 @@ def test_a_chart_with_holes_is_laid_out_with_the_holes_kept_open():
     layout, out_tris, origin = untangle(q, ring, like=None)
     assert len(layout) == len(q) and _positive(layout, out_tris)
     assert _crossings(layout, out_tris) == 0  # neither hole overlaps the rest
-    # the outer loop stays outside: every point inside the convex hull of the outer boundary
-    lo, hi = layout.min(axis=0), layout.max(axis=0)
-    assert np.all(hi - lo > 0)
+    # the sheet's border is the outside: taking a hole for it would lay the chart out inside
+    # out (border closed by a fan in the middle), still positive and uncrossed
+    from scipy.spatial import ConvexHull
+
+    border = np.isclose(q[:, 0], q[:, 0].min()) | np.isclose(q[:, 0], q[:, 0].max()) | \
+        np.isclose(q[:, 1], q[:, 1].min()) | np.isclose(q[:, 1], q[:, 1].max())
+    assert border[origin[ConvexHull(layout).vertices]].all()
 
 
 def test_a_pinch_is_split_into_one_vertex_per_fan():

@@ -30,7 +30,9 @@ _UNDONE = {"morph": "nothing was written.", "preview": "nothing was written.",
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    verb = argv.pop(0) if argv and argv[0] in VERBS else "morph"
+    verb = _verb(argv)
+    if argv and argv[0] == verb:
+        argv.pop(0)
     try:
         args = VERBS[verb].parser().parse_args(argv)
     except SystemExit as exc:  # argparse printed its message
@@ -86,6 +88,11 @@ def main(argv: list[str] | None = None) -> int:
             h.flush()
 
 
+def _verb(argv: list[str]) -> str:
+    """The verb a command line names (``morph`` when it names none)."""
+    return argv[0] if argv and argv[0] in VERBS else "morph"
+
+
 def _terminated_inside(exc: BaseException) -> bool:
     """Whether ``exc`` wraps a ``Terminated`` (a SystemError from an extension module that was
     running when the signal's exception was raised)."""
@@ -109,7 +116,7 @@ def entry() -> None:
     needs (a library's own call to main() still returns normally). ``batch`` ends normally:
     its cluster's workers are shut down by the interpreter's exit handlers."""
     code = main()
-    if len(sys.argv) > 1 and sys.argv[1] == "batch":
+    if _verb(sys.argv[1:]) == "batch":
         sys.exit(code)
     logging.shutdown()
     for stream in (sys.stdout, sys.stderr):

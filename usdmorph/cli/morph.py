@@ -29,12 +29,16 @@ def parser() -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace, logger: logging.Logger) -> tuple[int, dict]:
     """(exit code, the report, which --json prints)."""
-    options = from_namespace(MorphOptions, args)  # checked here, before the heavy imports
     from ..pipeline import morph
+    from ..read.inputs import drop_reader
     from ..runtime import progress
 
-    with progress.steps(enabled=not args.no_progress):
-        result = morph(args.source, args.target, args.output, options)
+    try:
+        options = from_namespace(MorphOptions, args)  # a usage error is exit 64 before anything runs
+        with progress.steps(enabled=not args.no_progress):
+            result = morph(args.source, args.target, args.output, options)
+    finally:
+        drop_reader()  # one started by early() that no read took
     if result.report.get("skipped"):
         logger.info("%s is up to date: nothing to do", result.output)
     else:

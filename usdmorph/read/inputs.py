@@ -32,6 +32,15 @@ def _take_ahead() -> Child | None:
     return _ahead.pop() if _ahead else None
 
 
+def drop_reader() -> None:
+    """End a reader child that ``start_reader`` started and no read took (the run was refused
+    or skipped before reading), so a process that calls the command line again and again
+    (a TD's session) keeps no idle child with USD loaded."""
+    ahead = _take_ahead()
+    if ahead is not None:
+        ahead.close()
+
+
 def read_meshes(source: str, target: str, read, run, scratch: str) -> tuple[MeshData, MeshData, list[str]]:
     """(source mesh, target mesh in the source's frame, USD's notes). ``read``: the run's
     ``ReadOptions``; ``run``: its ``RunOptions`` (isolate, timeout, memory cap)."""
@@ -42,7 +51,7 @@ def read_meshes(source: str, target: str, read, run, scratch: str) -> tuple[Mesh
     ahead = _take_ahead()
     if not run.isolate:
         if ahead is not None:
-            ahead.__exit__(None, None, None)
+            ahead.close()
         from .usd_mesh import read_inputs
 
         return read_inputs(**kwargs)

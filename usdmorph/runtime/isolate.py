@@ -185,6 +185,10 @@ class Child:
         return self
 
     def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """End the child if it was never given its job (or is still at it)."""
         if self.proc.returncode is None:
             self.proc.kill()
             with contextlib.suppress(Exception):

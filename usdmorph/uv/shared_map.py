@@ -189,12 +189,17 @@ class Untangled:
     split_values: int
 
 
-def _totals(values: np.ndarray, tri_values: np.ndarray) -> np.ndarray:
-    """(folds, degenerate triangles, boundary crossings) of a whole map, chart by chart."""
+def _fault_totals(f) -> np.ndarray:
+    """(folds, degenerate triangles, boundary crossings) summed over a map's charts."""
+    return np.array([f.flipped.sum(), f.degenerate.sum(), f.crossings.sum()])
+
+
+def _totals(values: np.ndarray, tri_values: np.ndarray):
+    """A whole map's fault totals (``_fault_totals``), its per-chart faults and chart labels."""
     count, labels = chart_labels(tri_values)
     edges = boundary_edges(tri_values)
     f = chart_faults(values, tri_values, labels, count, edges, _value_chart(tri_values, labels, len(values))[edges[:, 0]])
-    return np.array([f.flipped.sum(), f.degenerate.sum(), f.crossings.sum()]), f, labels
+    return _fault_totals(f), f, labels
 
 
 def _untangle(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation, pairs: np.ndarray, faults: dict,
@@ -205,10 +210,7 @@ def _untangle(values: np.ndarray, corner_index: np.ndarray, tris: Triangulation,
     A chart's pieces (joined through edges) are laid out one by one; where two of them share a
     value at a corner, the later one gets a copy of it. A chart is kept laid out afresh only
     where that leaves the whole map with fewer faults and none more of any kind."""
-    def totals_of(f):
-        return np.array([f.flipped.sum(), f.degenerate.sum(), f.crossings.sum()])
-
-    best = np.minimum(totals_of(faults["source"]), totals_of(faults["target"]))
+    best = np.minimum(_fault_totals(faults["source"]), _fault_totals(faults["target"]))
     tri_values = corner_index[tris.corners]
     now, per, labels = _totals(values, tri_values)
     if np.all(now <= best):
@@ -244,7 +246,7 @@ def _chart_afresh(values, corner_index, tris, tri_ids, value_points):
     n_pieces, piece = edge_pieces(chart_tris)
     base = len(values)
     values, corner_index = values.copy(), corner_index.copy()
-    owner: dict[int, int] = {}
+    owner: dict[int, tuple[int, int]] = {}  # value -> the (piece, vertex) that took it
     copied, extra = [], []
     for j in range(n_pieces):
         mine = np.nonzero(piece == j)[0]
