@@ -43,10 +43,14 @@ from .options import MorphOptions  # noqa: E402
 
 def _register_schema() -> None:
     # USD reads schema plugins once, when its schema registry is first used: register ours on
-    # import, so HasAPI("TextureMorphAPI") works in the importing process.
-    from .write.schema import register
+    # import, so HasAPI("TextureMorphAPI") works in the importing process. Before USD is loaded
+    # that is one environment variable (USD then registers it as it starts); after, USD's call.
+    from .write.schema_files import announce
 
-    register()
+    if not announce():
+        from .write.schema import register
+
+        register()
 
 
 _register_schema()

@@ -7,7 +7,6 @@ group it needs (``options.py``) and returns a small frozen result; the math belo
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import os
 import tempfile
@@ -113,10 +112,12 @@ class Shape:
 
 @dataclass(frozen=True)
 class Run:
-    """Where the run keeps its scratch files and its step timings."""
+    """Where the run keeps its scratch files, its step timings, and the verifier's process
+    (started early, or None when the run is not isolated)."""
 
     scratch: str
     timer: progress.StepTimer
+    verifier: Child | None = None
 
 
 @dataclass(frozen=True)
@@ -206,6 +207,19 @@ def _run(source: str, target: str, output: str, o: MorphOptions, scratch: str) -
     for note in notes:
         log.warning("%s", note)
     commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], o.run.force)
+    # the verifier's interpreter and libraries load while this process builds the shared map,
+    # on the core that map leaves idle (not while the EXRs are encoded, which need both)
+    verifier = Child("usdmorph.write.verify") if o.run.isolate else None
+    try:
+        return _steps(output, o, Run(scratch, timer, verifier), src, tgt)
+    finally:
+        if verifier is not None:
+            verifier.close()
+
+
+def _steps(output: str, o: MorphOptions, run: Run, src: MeshData, tgt: MeshData) -> MorphResult:
+    """The steps after reading."""
+    timer = run.timer
     inputs = correspond(src, tgt, o.match, timer)
     decoded, shared = decode_beside_shared_map(inputs, o, timer)
     with timer.step("rasterize", f"rasterising the shared map at {shared.grid[0] * shared.size}x"
@@ -213,7 +227,7 @@ def _run(source: str, target: str, output: str, o: MorphOptions, scratch: str) -
         shared = rasterize_shared(inputs, shared, o.shared_uv)
     warped = warp_textures(inputs, decoded, shared, o.textures, timer)
     shape = shape_path(inputs, o.animation, timer)
-    textures, job_digest = write_output(output, inputs, decoded, shared, warped, shape, o, Run(scratch, timer))
+    textures, job_digest = write_output(output, inputs, decoded, shared, warped, shape, o, run)
     written = [os.path.join(os.path.dirname(os.path.abspath(output)), textures.folder[2:], n) for n in textures.files()]
     if o.run.debug_images:
         with timer.step("debug_images", f"writing pictures to {o.run.debug_images}"):
@@ -440,7 +454,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
                  o: MorphOptions, run: Run) -> tuple[TextureSet, str]:
     """Name the textures, stage them and the stage, verify them in a fresh process, commit in
     one rename. Returns the texture set (with its folder) and the job digest on the stage."""
-    from .write.textures import write_textures
+    from .write.textures import WRITERS, write_textures
 
     src, timer = inputs.source, run.timer
     textures = texture_set(*o.animation.frames, o.animation.fallback_keys,
@@ -450,12 +464,12 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
     commit.check_free_space(output, int(len(files) * shared.size * shared.size * len(decoded.layout) * bytes_per)
                             + 64 * (len(src.points) + len(src.face_indices)) + (1 << 20))
     exr = replace(o.textures, half=decoded.half)
-    # the verifier's interpreter and libraries load while the files are written
-    verifier = Child("usdmorph.write.verify") if o.run.isolate else contextlib.nullcontext()
-    with verifier, commit.Staging(output) as staging:
+    verifier = run.verifier
+    with commit.Staging(output) as staging:
         with timer.step("write", f"writing {output} and {len(files)} EXRs"):
             sources = {"source": decoded.source.path, "target": decoded.target.path}
-            write_textures(staging, textures, warped.colour, sources, warped.extra, shared.grid, shared.size, exr)
+            write_textures(staging, textures, warped.colour, sources, warped.extra, shared.grid, shared.size, exr,
+                           workers=min(WRITERS, o.run.threads or os.cpu_count() or 1))
             textures = replace(textures, folder=staging.seal_textures())
             plan = stage_plan(output, src, inputs.target, shared.uv, textures, o, warped.extra, shape.samples)
             if inputs.match is not None:
@@ -470,7 +484,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
             staged = [os.path.join(staging.texture_dir, n) for n in files]
             check = dict(stage_path=staging.stage_path, textures=staged, size=(shared.size, shared.size),
                          samples=0 if plan.encoding == "blendshape" else len(plan.samples()))
-            if o.run.isolate:
+            if verifier is not None:
                 verifier.run("verify_staged", check, what="verifying", path=output,
                              timeout=o.run.read_timeout or DEFAULT_TIMEOUT_S)
             else:

@@ -254,3 +254,34 @@ def test_a_few_kb_that_nest_without_end_are_refused_on_the_default_budget(tmp_pa
     assert code in (33, 65), err
     assert "deep.usda" in err and re.search(r"more than the 20\d\d MiB|within 1\d(\.\d)? s", err), err
     assert not (tmp_path / "m.usdc").exists()
+
+
+def _damaged(path, how):
+    data = bytearray(open(path, "rb").read())
+    if how == "zeroed chunk":
+        data[len(data) // 2: len(data) // 2 + 4096] = bytes(4096)
+    elif how == "not an exr":
+        data = bytearray(b"P6\n4 4\n255\n" + bytes(48))
+    else:  # truncated at that fraction
+        data = data[: int(len(data) * float(how))]
+    open(path, "wb").write(bytes(data))
+
+
+@pytest.mark.parametrize("tiled", [False, True], ids=["scanlines", "tiled MIP"])
+@pytest.mark.parametrize("how", ["0.5", "0.99", "0.9999", "zeroed chunk", "not an exr"])
+def test_the_read_back_refuses_a_damaged_exr_and_passes_a_whole_one(tmp_path, how, tiled):
+    # scanline files are decoded by OpenEXR, tiled ones level by level by OpenImageIO
+    import numpy as np
+
+    from usdmorph.errors import WriteError
+    from usdmorph.write.image_write import verify_exr, write_exr
+
+    rng = np.random.default_rng(7)
+    path = str(tmp_path / "t.exr")
+    write_exr(path, rng.random((96, 160, 3), dtype=np.float32), tiled=tiled)  # noise: ZIP leaves it large
+    verify_exr(path, (160, 96))
+    with pytest.raises(WriteError, match="does not read back complete"):
+        verify_exr(path, (96, 160))  # the wrong size
+    _damaged(path, how)
+    with pytest.raises(WriteError, match=r"written texture '.*t\.exr' does not read back complete"):
+        verify_exr(path, (160, 96))

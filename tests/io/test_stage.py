@@ -1,6 +1,10 @@
 """Every point of the output stage (issue 2, section 6), on the bundled sample stages."""
 
 import os
+import shutil
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
@@ -8,7 +12,9 @@ from pxr import Sdf, Usd, UsdGeom, UsdShade
 from stage_checks import materialx_errors, morph_stage_errors, validation_errors
 
 import usdmorph
+from usdmorph.errors import WriteError
 from usdmorph.read import image_read
+from usdmorph.write import usd_write
 
 CASES = {
     "box_to_sphere": ("box_to_sphere/box.usda", "box_to_sphere/sphere.usda"),
@@ -147,6 +153,86 @@ def test_universal_preview_surface_fallback(morphed):
     src = image_read.read_texture(result.textures[0]).pixels
     tgt = image_read.read_texture(result.textures[1]).pixels
     assert np.array_equal(first, src) and np.array_equal(last, tgt)
+
+
+@pytest.mark.parametrize("usd_first", [False, True], ids=["usdmorph first", "usd first"])
+def test_the_schema_is_known_whether_usd_or_usdmorph_is_imported_first(usd_first, tmp_path):
+    # before USD loads, import usdmorph only names the schema folder in PXR_PLUGINPATH_NAME
+    # (and does not load USD); after, it registers the plugin with USD's own call
+    code = textwrap.dedent(f"""
+        import sys
+        {"from pxr import Usd" if usd_first else ""}
+        import usdmorph
+        loaded = "pxr.Usd" in sys.modules
+        from pxr import Usd
+        known = Usd.SchemaRegistry().FindAppliedAPIPrimDefinition("TextureMorphAPI") is not None
+        print(loaded, known)
+    """)
+    env = {k: v for k, v in os.environ.items() if k != "PXR_PLUGINPATH_NAME"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.split() == [str(usd_first), "True"], out.stderr
+
+
+def _layer_naming(folder, textures):
+    """A stage layer in ``folder`` naming ``textures`` in the ways a stage can: a default, an
+    asset array, time samples, and a sublayer."""
+    layer = Sdf.Layer.CreateNew(str(folder / "m.usda"))
+    stage = Usd.Stage.Open(layer)
+    prim = stage.DefinePrim("/M")
+    prim.CreateAttribute("one", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath(textures[0]))
+    prim.CreateAttribute("many", Sdf.ValueTypeNames.AssetArray).Set(Sdf.AssetPathArray([textures[1]]))
+    timed = prim.CreateAttribute("timed", Sdf.ValueTypeNames.Asset)
+    for t, name in enumerate(textures[2:]):
+        timed.Set(Sdf.AssetPath(name), t)
+    layer.subLayerPaths.append("./sub.usda")
+    layer.Save()
+    return str(folder / "m.usda")
+
+
+def test_the_read_back_finds_every_file_a_stage_names_and_misses_none(tmp_path):
+    names = ["./t/a.exr", "./t/b.exr", "./t/c.exr", "./t/d.<UDIM>.exr"]
+    Sdf.Layer.CreateNew(str(tmp_path / "sub.usda")).Save()
+    path = _layer_naming(tmp_path, names)
+    found = usd_write.named_assets(Sdf.Layer.OpenAsAnonymous(path), str(tmp_path))
+    assert sorted(found) == sorted(os.path.normpath(tmp_path / n) for n in [*names, "./sub.usda"])
+    os.makedirs(tmp_path / "t")
+    for n in ("a.exr", "b.exr", "c.exr", "d.1001.exr"):
+        (tmp_path / "t" / n).write_bytes(b"")
+    assert all(usd_write._exists(f) for f in found)
+    for gone in ("t/c.exr", "t/d.1001.exr", "sub.usda"):  # a time sample, a UDIM set's only tile, a sublayer
+        os.rename(tmp_path / gone, tmp_path / (gone + ".away"))
+        missing = [f for f in found if not usd_write._exists(f)]
+        assert missing == [os.path.normpath(tmp_path / gone.replace("1001", "<UDIM>"))]
+        os.rename(tmp_path / (gone + ".away"), tmp_path / gone)
+
+
+def test_verifying_a_stage_does_not_open_the_inputs_its_provenance_names(morphed, tmp_path):
+    # UsdUtils.ComputeAllDependencies opened (parsed) both input layers the provenance names;
+    # the read-back only needs the files in the output's own folder
+    _n, src, _tgt, _result, stage = morphed
+    samples = UsdGeom.Mesh(next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))).GetPointsAttr().GetNumTimeSamples()
+    code = textwrap.dedent(f"""
+        from pxr import Sdf
+        from usdmorph.write.usd_write import verify_stage
+        verify_stage({stage.GetRootLayer().realPath!r}, {samples})
+        print(Sdf.Layer.Find({os.path.abspath(src)!r}) is None)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.stdout.split() == ["True"], out.stderr
+
+
+def test_a_stage_whose_texture_went_missing_fails_its_read_back(morphed, tmp_path):
+    _n, _src, _tgt, result, stage = morphed
+    here = os.path.dirname(stage.GetRootLayer().realPath)
+    copy = tmp_path / "copy"
+    shutil.copytree(here, copy)
+    staged = copy / os.path.basename(stage.GetRootLayer().realPath)
+    samples = UsdGeom.Mesh(next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))).GetPointsAttr().GetNumTimeSamples()
+    gone = copy / os.path.relpath(result.textures[1], here)
+    usd_write.verify_stage(str(staged), samples, str(gone.parent))
+    os.remove(gone)
+    with pytest.raises(WriteError, match="names files that are not there"):
+        usd_write.verify_stage(str(staged), samples, str(gone.parent))
 
 
 def test_texture_morph_api_records_provenance(morphed):

@@ -17,7 +17,7 @@ from ..errors import InputError, exception_text, library_text, quote_path
 from ..mesh import check_mesh, convert_frame
 from ..model import MeshData, TextureRef, UVSet
 from .usd_material import find_texture, read_material_inputs
-from .usd_stage import check_composition, find_mesh, open_stage
+from .usd_stage import check_composition, find_mesh, open_stage, start_usd
 
 
 def _time_for(attr: Usd.Attribute, time: float | None) -> tuple[Usd.TimeCode, str]:
@@ -243,3 +243,7 @@ def read_mesh(
         transform_time=transform_time,
     )
 
+
+def before_job() -> None:
+    """In the reader child, before its memory cap (``runtime.isolate``): start USD."""
+    start_usd()

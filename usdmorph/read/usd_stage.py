@@ -25,6 +25,12 @@ from .magic import mismatch
 USD_EXTENSIONS = (".usda", ".usdc", ".usd", ".usdz")
 
 
+def start_usd() -> None:
+    """Build USD's plugin and schema registries now (which starts its worker threads), as
+    ``import usdmorph`` used to: a reader child calls it before capping its address space."""
+    Usd.SchemaRegistry()
+
+
 def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stage:
     """Open ``path`` read-only with every layer detached from its file (faults.md R2).
 

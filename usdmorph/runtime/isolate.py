@@ -95,12 +95,22 @@ def read_budget(paths) -> tuple[float, int]:
     return round(seconds, 1), memory
 
 
+def _before_job(module) -> None:
+    """The module's ``before_job()``, once, before the address-space cap: what its libraries
+    start once per process (USD's registries and worker threads) is started uncapped. A thread
+    started under the cap can fail to map its stack, and USD then aborts."""
+    hook = getattr(module, "before_job", None)
+    if hook is not None and not getattr(module, "_usdmorph_before_job_done", False):
+        hook()
+        module._usdmorph_before_job_done = True
+
+
 def child_main(ahead: str = "") -> None:
     """The child's side: a pickled job on stdin, a pickled answer on the original stdout.
     ``ahead``: a module to import while the job has not come yet (a ``Child`` started early)."""
     if ahead:
         with contextlib.suppress(Exception):  # the job's own import reports any failure
-            importlib.import_module(ahead)
+            _before_job(importlib.import_module(ahead))
     job = pickle.load(sys.stdin.buffer)
     answer_fd = os.dup(1)
     fd = os.open(job["stderr_path"], os.O_WRONLY | os.O_APPEND)
@@ -109,12 +119,14 @@ def child_main(ahead: str = "") -> None:
     os.close(fd)
     sys.path[:] = job["sys_path"]
     try:
+        module = importlib.import_module(job["module"])
+        _before_job(module)
         if job["memory_mb"]:
             import resource
 
             limit = int(job["memory_mb"]) * 1024 * 1024
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-        result = getattr(importlib.import_module(job["module"]), job["func"])(**job["kwargs"])
+        result = getattr(module, job["func"])(**job["kwargs"])
         message = ("ok", result)
     except UsdMorphError as exc:
         message = ("error", exc)

@@ -4,6 +4,9 @@ USD builds its schema registry once, the first time any stage or schema is used,
 plugins registered after that. ``import usdmorph`` therefore registers the plugin at once;
 authoring does not depend on it (the attribute types come from generatedSchema.usda itself),
 so a script that opened stages before importing usdmorph still writes the same stage.
+Imported before USD itself, ``import usdmorph`` only names the folder in PXR_PLUGINPATH_NAME
+(``schema_files.announce``), which USD reads when it starts: the same registration, without
+loading USD at import.
 """
 
 from __future__ import annotations
@@ -13,23 +16,9 @@ import os
 
 from pxr import Plug, Sdf, Usd
 
+from .schema_files import schema_dir
+
 API_NAME = "TextureMorphAPI"
-
-
-def schema_dir() -> str:
-    """The folder holding plugInfo.json: the installed ``usdmorph.schemas`` package (see
-    pyproject.toml), or the repository's top-level ``schemas/`` when the package is imported
-    from a source checkout."""
-    package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # usdmorph/
-    for folder in (os.path.join(package, "schemas"), os.path.join(os.path.dirname(package), "schemas")):
-        if os.path.isfile(os.path.join(folder, "plugInfo.json")):
-            return folder
-    import importlib.util
-
-    spec = importlib.util.find_spec("usdmorph.schemas")
-    if spec is None or not spec.submodule_search_locations:
-        raise RuntimeError("usdmorph's schema files are missing; reinstall usdmorph")
-    return list(spec.submodule_search_locations)[0]
 
 
 @functools.cache

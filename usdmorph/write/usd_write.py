@@ -5,9 +5,10 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
+from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, Vt
 
 from ..errors import WriteError, exception_text, quote_path
+from ..udim import TILE_TOKEN
 from . import schema
 from .plan import StagePlan
 from .usd_shade import build_material
@@ -128,9 +129,10 @@ def write_stage(path: str, plan: StagePlan) -> None:
     del stage
 
 
-def verify_stage(path: str, expect_samples: int = 2) -> None:
+def verify_stage(path: str, expect_samples: int = 2, texture_dir: str | None = None) -> None:
     """Re-open the written layer (anonymously: no stale registry cache) and check it holds a
-    mesh with the expected ``points`` samples."""
+    mesh with the expected ``points`` samples, and that every file it names inside
+    ``texture_dir`` (its own textures' folder; default: the stage's folder) is there."""
     try:
         layer = Sdf.Layer.OpenAsAnonymous(path)
     except Exception as exc:  # noqa: BLE001
@@ -141,12 +143,55 @@ def verify_stage(path: str, expect_samples: int = 2) -> None:
     meshes = [p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
     if len(meshes) != 1 or UsdGeom.Mesh(meshes[0]).GetPointsAttr().GetNumTimeSamples() != expect_samples:
         raise WriteError(f"written stage {quote_path(path)} is incomplete on read-back; check the disk.")
-    _layers, _assets, unresolved = UsdUtils.ComputeAllDependencies(path)
     # the stage's own textures sit beside it in staging as they will beside the output; the
-    # provenance's asset paths (the inputs) are relative to the output's folder, not staging's
-    here = os.path.dirname(os.path.abspath(path)) + os.sep
-    unresolved = [u for u in unresolved if os.path.abspath(u).startswith(here)]
+    # provenance's asset paths (the inputs) are relative to the output's folder, not staging's,
+    # so only the files named inside the textures' folder are looked for
+    here = os.path.dirname(os.path.abspath(path))
+    own = os.path.abspath(texture_dir) if texture_dir else here
+    unresolved = [a for a in named_assets(layer, here) if _inside(a, own) and not _exists(a)]
     if unresolved:
         raise WriteError(f"written stage {quote_path(path)} names files that are not there ({', '.join(unresolved[:3])}); "
                          "check the disk.")
+
+
+def named_assets(layer: Sdf.Layer, folder: str) -> list[str]:
+    """Every file ``layer`` names, anchored at ``folder`` (the layer's own; an anonymous layer has none): its sublayers, references and
+    payloads, and the values (default and time samples) of its asset attributes. Read from the
+    layer alone: unlike UsdUtils.ComputeAllDependencies, the USD files it names (the inputs,
+    in the provenance) are not opened, which cost the verifier a parse of both inputs."""
+    found = list(layer.GetCompositionAssetDependencies())
+    kinds = (Sdf.ValueTypeNames.Asset, Sdf.ValueTypeNames.AssetArray)
+
+    def visit(spec_path: Sdf.Path) -> None:
+        if not spec_path.IsPropertyPath():
+            return
+        spec = layer.GetAttributeAtPath(spec_path)
+        if spec is None or spec.typeName not in kinds:
+            return
+        values = [spec.default] + [layer.QueryTimeSample(spec_path, t) for t in layer.ListTimeSamplesForPath(spec_path)]
+        for value in values:
+            for asset in (value if spec.typeName == Sdf.ValueTypeNames.AssetArray and value is not None else [value]):
+                if isinstance(asset, Sdf.AssetPath) and asset.path:
+                    found.append(asset.path)
+
+    layer.Traverse(Sdf.Path.absoluteRootPath, visit)
+    return [os.path.normpath(a if os.path.isabs(a) else os.path.join(folder, a)) for a in found]
+
+
+def _inside(path: str, folder: str) -> bool:
+    return path.startswith(folder + os.sep)
+
+
+def _exists(path: str) -> bool:
+    """The file is there; for a UDIM pattern, at least one of its tiles."""
+    if TILE_TOKEN not in path:
+        return os.path.isfile(path)
+    head, tail = path.split(TILE_TOKEN, 1)
+    folder = os.path.dirname(head) or "."
+    stem = os.path.basename(head)
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return False
+    return any(n.startswith(stem) and n.endswith(tail) and n[len(stem):len(n) - len(tail)].isdigit() for n in names)
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 from . import image_write
 from .usd_write import verify_stage
 
@@ -10,6 +12,13 @@ def verify_staged(stage_path: str, textures: list[str], size: tuple[int, int], s
     """The staged stage opens, holds the morph mesh with ``samples`` points samples, resolves
     every asset it names, and every EXR decodes whole at ``size``; raises ``WriteError``
     otherwise."""
-    verify_stage(stage_path, samples)
+    verify_stage(stage_path, samples, os.path.dirname(textures[0]) if textures else None)
     for path in textures:
         image_write.verify_exr(path, size)
+
+
+def before_job() -> None:
+    """In the verifier child, before its job: USD's registries, with usdmorph's schema."""
+    from .schema import register
+
+    register()
