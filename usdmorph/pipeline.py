@@ -118,6 +118,7 @@ class Run:
     scratch: str
     timer: progress.StepTimer
     verifier: Child | None = None
+    preload: threading.Thread | None = None  # the later kernels' loading: joined before they are needed
 
 
 @dataclass(frozen=True)
@@ -166,20 +167,32 @@ def morph(source: str, target: str, output: str, options: MorphOptions | None = 
             commit.remove_if_empty(created)
 
 
-def _preload() -> None:
-    """Import the steps' modules and load numba's compiled kernels from its cache (about a
-    second at start-up, spent while the reader child works). Only a head start: whatever
-    fails here is loaded, or fails with its own message, where a step needs it."""
+#: the kernels the shared map calls, loaded while the reader child works; the others (the
+#: warps', the path's) load in a thread beside the shared map, which leaves a core idle
+EARLY_KERNELS = ("usdmorph.uv.", "usdmorph.raster.", "usdmorph.correspond.")
+
+
+def _preload(early: bool) -> None:
+    """``early``: import the steps' modules and load the shared map's numba kernels from its
+    cache (``EARLY_KERNELS``), while the reader child works; else load the rest. Only a head
+    start: whatever fails here is loaded, or fails with its own message, where a step needs it."""
     import importlib
 
     try:
-        for name in STEP_MODULES:
-            importlib.import_module(name)
+        if early:
+            for name in STEP_MODULES:
+                importlib.import_module(name)
         from .warp.preload import load_cached_kernels
 
-        load_cached_kernels()
+        load_cached_kernels(lambda name: name.startswith(EARLY_KERNELS) == early)
     except Exception:  # noqa: BLE001 - see the docstring
         log.debug("preloading the steps' modules failed", exc_info=True)
+
+
+def _preloading(early: bool) -> threading.Thread:
+    thread = threading.Thread(target=_preload, args=(early,), name="usdmorph-preload", daemon=True)
+    thread.start()
+    return thread
 
 
 def _skipped(output: str, run: RunOptions) -> MorphResult:
@@ -194,8 +207,7 @@ def _run(source: str, target: str, output: str, o: MorphOptions, scratch: str) -
     """The steps, in order, under the output's lock."""
     timer = progress.StepTimer()
     # the reader is a child process: meanwhile this one loads what the steps after it need
-    preload = threading.Thread(target=_preload, name="usdmorph-preload", daemon=True)
-    preload.start()
+    preload = _preloading(early=True)
     try:
         with timer.step("read_meshes", f"reading {source} and {target}"):
             src, tgt, notes = read_meshes(source, target, o.read, o.run, scratch)
@@ -210,9 +222,11 @@ def _run(source: str, target: str, output: str, o: MorphOptions, scratch: str) -
     # the verifier's interpreter and libraries load while this process builds the shared map,
     # on the core that map leaves idle (not while the EXRs are encoded, which need both)
     verifier = Child("usdmorph.write.verify") if o.run.isolate else None
+    preload = _preloading(early=False)
     try:
-        return _steps(output, o, Run(scratch, timer, verifier), src, tgt)
+        return _steps(output, o, Run(scratch, timer, verifier, preload), src, tgt)
     finally:
+        preload.join()
         if verifier is not None:
             verifier.close()
 
@@ -222,6 +236,8 @@ def _steps(output: str, o: MorphOptions, run: Run, src: MeshData, tgt: MeshData)
     timer = run.timer
     inputs = correspond(src, tgt, o.match, timer)
     decoded, shared = decode_beside_shared_map(inputs, o, timer)
+    if run.preload is not None:
+        run.preload.join()
     with timer.step("rasterize", f"rasterising the shared map at {shared.grid[0] * shared.size}x"
                     f"{shared.grid[1] * shared.size}"):
         shared = rasterize_shared(inputs, shared, o.shared_uv)
@@ -454,7 +470,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
                  o: MorphOptions, run: Run) -> tuple[TextureSet, str]:
     """Name the textures, stage them and the stage, verify them in a fresh process, commit in
     one rename. Returns the texture set (with its folder) and the job digest on the stage."""
-    from .write.textures import WRITERS, write_textures
+    from .write.textures import write_textures
 
     src, timer = inputs.source, run.timer
     textures = texture_set(*o.animation.frames, o.animation.fallback_keys,
@@ -468,8 +484,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
     with commit.Staging(output) as staging:
         with timer.step("write", f"writing {output} and {len(files)} EXRs"):
             sources = {"source": decoded.source.path, "target": decoded.target.path}
-            write_textures(staging, textures, warped.colour, sources, warped.extra, shared.grid, shared.size, exr,
-                           workers=min(WRITERS, o.run.threads or os.cpu_count() or 1))
+            write_textures(staging, textures, warped.colour, sources, warped.extra, shared.grid, shared.size, exr)
             textures = replace(textures, folder=staging.seal_textures())
             plan = stage_plan(output, src, inputs.target, shared.uv, textures, o, warped.extra, shape.samples)
             if inputs.match is not None:
@@ -485,6 +500,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
             check = dict(stage_path=staging.stage_path, textures=staged, size=(shared.size, shared.size),
                          samples=0 if plan.encoding == "blendshape" else len(plan.samples()))
             if verifier is not None:
+                check["threads"] = o.run.threads  # a fresh process: OpenEXR's default is one thread
                 verifier.run("verify_staged", check, what="verifying", path=output,
                              timeout=o.run.read_timeout or DEFAULT_TIMEOUT_S)
             else:

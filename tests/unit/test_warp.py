@@ -297,8 +297,11 @@ def test_the_preload_loads_cached_kernels_without_compiling_them(tmp_path):
     first = ("import numpy as np; from usdmorph.shape.path import _walk_branches as f; "
              "f(np.arange(2), np.array([-9999, 0]), np.ones((2, 3)), np.ones((2, 3)), np.zeros((2, 3)))")
     subprocess.run([sys.executable, "-c", first], check=True, env=env)
+    # the shared map's kernels first (pipeline.EARLY_KERNELS), the others, this one, later
     second = ("from usdmorph.shape.path import _walk_branches as f; assert not f.overloads; "
-              "from usdmorph.warp.preload import load_cached_kernels; load_cached_kernels(); "
+              "from usdmorph.pipeline import EARLY_KERNELS as E; from usdmorph.warp.preload import load_cached_kernels; "
+              "load_cached_kernels(lambda n: n.startswith(E)); assert not f.overloads; "
+              "load_cached_kernels(lambda n: not n.startswith(E)); "
               "print(len(f.overloads), sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))")
     out = subprocess.run([sys.executable, "-c", second], check=True, env=env, capture_output=True, text=True).stdout
     overloads, hits, misses = (int(v) for v in out.split())

@@ -4,11 +4,11 @@
 from __future__ import annotations
 
 
-def load_cached_kernels() -> None:
+def load_cached_kernels(which=None) -> None:
     """Each of usdmorph's numba kernels compiled for the signatures its cache holds (a cache
-    hit: machine code loaded, not compiled), so their first call does not pay for it. Uses
-    numba's cache index, which is not a public interface: any surprise leaves the loading to
-    the first call."""
+    hit: machine code loaded, not compiled), so their first call does not pay for it; only
+    those whose "module.name" ``which`` accepts, when given. Uses numba's cache index, which
+    is not a public interface: any surprise leaves the loading to the first call."""
     import sys
 
     from numba.core.registry import CPUDispatcher
@@ -16,8 +16,10 @@ def load_cached_kernels() -> None:
     for name, module in list(sys.modules.items()):
         if not name.startswith("usdmorph.") or module is None:
             continue
-        for value in list(vars(module).values()):
+        for attr, value in list(vars(module).items()):
             if not isinstance(value, CPUDispatcher) or getattr(value, "__module__", "") != name:
+                continue
+            if which is not None and not which(f"{name}.{attr}"):
                 continue
             cache = getattr(value, "_cache", None)
             index = getattr(getattr(cache, "_cache_file", None), "_load_index", None)

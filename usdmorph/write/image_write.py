@@ -26,39 +26,6 @@ def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = N
 
     No DateTime or host data is stamped, so equal pixels give equal bytes (faults.md R11).
     """
-    prepare_exr(pixels, metadata, half, compression, tiled, layout).write(path)
-
-
-class PreparedExr:
-    """One EXR's header and channel planes, made from the pixels and owning its own copy of
-    them, so the caller may reuse its buffer at once; ``write`` encodes and writes the file
-    (OpenEXR releases the GIL while it compresses, so several can be written in threads)."""
-
-    def __init__(self, header: dict, planes: dict):
-        self.header, self.planes = header, planes
-
-    def write(self, path: str) -> None:
-        try:
-            OpenEXR.File(self.header, self.planes).write(path)
-        except Exception as exc:  # noqa: BLE001 - OpenEXR raises RuntimeError/OSError alike
-            raise WriteError(f"cannot write {quote_path(path)}: {safe_text(exc)}; check free space and permissions.") from exc
-
-
-class _PreparedTiled:
-    """A tiled EXR, written by maketx (threaded itself) from the caller's pixels when
-    ``write`` is called: the buffer must not change until then."""
-
-    def __init__(self, data: np.ndarray, metadata: dict, half: bool, compression: str, names: list[str]):
-        self.args = data, metadata, half, compression, names
-
-    def write(self, path: str) -> None:
-        _write_tiled_exr(path, *self.args)
-
-
-def prepare_exr(pixels: np.ndarray, metadata: dict[str, str] | None = None, half: bool = True,
-                compression: str = "zip", tiled: bool = False, layout: str = "RGB"):
-    """What ``write_exr`` writes, ready to be written (``PreparedExr``; tiled: written by
-    maketx from ``pixels`` themselves)."""
     data = np.asarray(pixels, dtype=np.float32)
     if half and data.size and (data.max() > 65504.0 or data.min() < -65504.0):
         data = np.clip(data, -65504.0, 65504.0)  # beyond half's range: clamp, never inf
@@ -69,18 +36,22 @@ def prepare_exr(pixels: np.ndarray, metadata: dict[str, str] | None = None, half
     if channels.has_alpha(layout):
         metadata[STRAIGHT_ALPHA_KEY] = "straight: colour is not premultiplied, as UsdPreviewSurface's diffuseColor"
     if tiled:
-        return _PreparedTiled(data, metadata, half, compression, names)
+        _write_tiled_exr(path, data, metadata, half, compression, names)
+        return
     header = {"compression": _EXR_CODES[compression], "type": OpenEXR.scanlineimage}
-    for key, value in sorted(metadata.items()):
+    for key, value in sorted((metadata or {}).items()):
         header[key] = str(value)
 
     if half:  # one compiled pass over the pixels (twice numpy's speed on two cores)
         from ..warp.half import to_half_planes  # numba: not for the verifier, which only reads
 
         planes = list(to_half_planes(data))
-    else:  # copies: a channel of a one-channel image would otherwise be a view of the caller's buffer
-        planes = [np.array(data[..., i], order="C", copy=True) for i in range(len(names))]
-    return PreparedExr(header, dict(zip(names, planes)))
+    else:
+        planes = [np.ascontiguousarray(data[..., i]) for i in range(len(names))]
+    try:
+        OpenEXR.File(header, dict(zip(names, planes))).write(path)
+    except Exception as exc:  # noqa: BLE001 - OpenEXR raises RuntimeError/OSError alike
+        raise WriteError(f"cannot write {quote_path(path)}: {safe_text(exc)}; check free space and permissions.") from exc
 
 
 _EXR_CODES = {

@@ -5,8 +5,6 @@ input; a UDIM set cut tile by tile from its mosaic. Each EXR records what it is 
 from __future__ import annotations
 
 import os
-from collections import deque
-from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 
@@ -30,64 +28,29 @@ def tiles_of(name: str, pixels: np.ndarray, used: tuple[int, ...], grid: tuple[i
         yield tile, name.replace(TILE_TOKEN, str(tile)), pixels[top : top + size, left : left + size]
 
 
-#: EXRs encoded at once: OpenEXR compresses one file on one core with the GIL released, so two
-#: files in two threads take the time of one; each file in flight holds its own half copy
-WRITERS = 2
-
-
 class _Writer:
-    """One EXR, or one per UDIM tile cut from the mosaic, into the staging folder, encoded in
-    up to ``workers`` threads. The pixels are copied (as half floats, ``prepare_exr``) before
-    ``__call__`` returns, so callers reuse their buffers; a tiled EXR is written at once (maketx
-    is threaded itself). ``finish`` waits for every file and raises the first failure; leaving
-    the ``with`` block waits for the files being written and drops those not begun."""
+    """One EXR, or one per UDIM tile cut from the mosaic, into the staging folder."""
 
-    def __init__(self, staging, textures: TextureSet, grid: tuple[int, int], size: int, exr, workers: int = 1):
+    def __init__(self, staging, textures: TextureSet, grid: tuple[int, int], size: int, exr):
         self.staging, self.textures, self.grid, self.size, self.exr = staging, textures, grid, size, exr
-        self.workers = max(1, workers)
-        self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="usdmorph-exr") if self.workers > 1 else None
-        self._pending: deque[Future] = deque()
-
-    def __enter__(self) -> _Writer:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self._pool is not None:  # never leave a thread writing into a staging folder being removed
-            self._pool.shutdown(wait=True, cancel_futures=True)
 
     def __call__(self, name: str, pixels: np.ndarray, layout: str, metadata: dict) -> None:
         for tile, file, cut in tiles_of(name, pixels, self.textures.used, self.grid, self.size):
             progress.note(f"writing {file}")
-            path = self.staging.texture_path(file)
-            if self._pool is not None:
-                while len(self._pending) >= self.workers:  # at most ``workers`` files held in memory
-                    self._pending.popleft().result()
-            job = image_write.prepare_exr(cut, half=self.exr.half, compression=self.exr.compression,
-                                          tiled=self.exr.tiled, layout=layout,
-                                          metadata={**metadata, **({"usdmorph:udimTile": str(tile)} if tile else {})})
-            if self._pool is None or self.exr.tiled:
-                job.write(path)
-            else:
-                self._pending.append(self._pool.submit(job.write, path))
-
-    def finish(self) -> None:
-        while self._pending:
-            self._pending.popleft().result()
+            image_write.write_exr(self.staging.texture_path(file), cut, half=self.exr.half,
+                                  compression=self.exr.compression, tiled=self.exr.tiled, layout=layout,
+                                  metadata={**metadata, **({"usdmorph:udimTile": str(tile)} if tile else {})})
 
 
 def write_textures(staging, textures: TextureSet, warped: dict, sources: dict, extra, grid: tuple[int, int],
-                   size: int, exr, workers: int = WRITERS) -> None:
+                   size: int, exr) -> None:
     """Write every texture of ``textures``. ``warped``: "source" / "target" -> (h, w, c) straight
     colour; ``sources``: the same roles -> the input image's path (recorded in the header);
     ``extra``: the other inputs (``material.inputs.Channel``); ``exr``: the resolved EXR options
-    (``half``, ``compression``, ``tiled``, ``working_space``); ``workers``: files encoded at once."""
-    with _Writer(staging, textures, grid, size, exr, workers) as emit:
-        _write_all(emit, textures, warped, sources, extra, exr.working_space)
-        emit.finish()
-
-
-def _write_all(emit: _Writer, textures: TextureSet, warped: dict, sources: dict, extra, space: str) -> None:
+    (``half``, ``compression``, ``tiled``, ``working_space``)."""
     tool = f"usdmorph {__version__}"
+    emit = _Writer(staging, textures, grid, size, exr)
+    space = exr.working_space
     for role in ("source", "target"):
         emit(textures.colour[role], warped[role], textures.layout,
              {"software": tool, "usdmorph:inputTexture": os.path.basename(sources[role]), "oiio:ColorSpace": space})

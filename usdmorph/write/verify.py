@@ -4,14 +4,18 @@ from __future__ import annotations
 
 import os
 
+from ..read import image_read
 from . import image_write
 from .usd_write import verify_stage
 
 
-def verify_staged(stage_path: str, textures: list[str], size: tuple[int, int], samples: int = 2) -> None:
+def verify_staged(stage_path: str, textures: list[str], size: tuple[int, int], samples: int = 2,
+                  threads: int | None = None) -> None:
     """The staged stage opens, holds the morph mesh with ``samples`` points samples, resolves
     every asset it names, and every EXR decodes whole at ``size``; raises ``WriteError``
-    otherwise."""
+    otherwise. ``threads``: the decoders' threads (0: all cores), set in a fresh process."""
+    if threads is not None:
+        image_read.configure(threads)
     verify_stage(stage_path, samples, os.path.dirname(textures[0]) if textures else None)
     for path in textures:
         image_write.verify_exr(path, size)
