@@ -167,6 +167,10 @@ def morph(source: str, target: str, output: str, options: MorphOptions | None = 
             commit.remove_if_empty(created)
 
 
+#: the verifier starts seconds before its job: at a lower priority, so that meanwhile it takes
+#: only what the steps leave idle (nice 10 gets about a tenth of a contended core)
+VERIFIER_NICE = 10
+
 #: the kernels the shared map calls, loaded while the reader child works; the others (the
 #: warps', the path's) load in a thread beside the shared map, which leaves a core idle
 EARLY_KERNELS = ("usdmorph.uv.", "usdmorph.raster.", "usdmorph.correspond.")
@@ -221,7 +225,7 @@ def _run(source: str, target: str, output: str, o: MorphOptions, scratch: str) -
     commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], o.run.force)
     # the verifier's interpreter and libraries load while this process builds the shared map,
     # on the core that map leaves idle (not while the EXRs are encoded, which need both)
-    verifier = Child("usdmorph.write.verify") if o.run.isolate else None
+    verifier = Child("usdmorph.write.verify", nice=VERIFIER_NICE) if o.run.isolate else None
     preload = _preloading(early=False)
     try:
         return _steps(output, o, Run(scratch, timer, verifier, preload), src, tgt)

@@ -1,6 +1,7 @@
 """The shared map on inputs the thesis did not foresee: charts, per-chart alignment, ARAP,
 the never-worse guarantee, repair, packing, odd input maps and the quality report."""
 
+import dataclasses
 import os
 
 import numpy as np
@@ -366,3 +367,30 @@ def test_udim_packing_keeps_charts_whole_inside_tiles(tiles):
     dens = q["inputs"]["source"]["texel_density_retained"]["mean"]
     dens1 = q1["inputs"]["source"]["texel_density_retained"]["mean"]
     assert dens >= 0.9 * dens1 if tiles == 1 else dens > 1.3 * dens1
+
+
+def _folded_target(case):
+    """The case with one value of its target map pushed across its triangle: a fold the source
+    map does not have, so the two inputs' reports differ."""
+    values = case.target.values.copy()
+    a, b, c = case.target.corner_index[case.tris.corners[len(case.tris.corners) // 2]]
+    values[a] = values[b] + values[c] - values[a]  # a reflected through the edge's midpoint
+    return dataclasses.replace(case, target=dataclasses.replace(case.target, values=values))
+
+
+@pytest.mark.parametrize("make", [lambda: _folded_target(uv_cases.differently_cut(12, 24)),
+                                  lambda: uv_cases.twisted_island(48, twist=300.0)],
+                         ids=["differently cut, one input folded", "twisted fold"])
+def test_the_report_measured_beside_the_build_is_the_report_measured_after_it(make):
+    # build_shared_map measures the input maps in a second thread while it builds, reuses the
+    # build's own count of the shared map's faults, and the two distortions side by side
+    from usdmorph.uv.shared_map import assess
+
+    case = make()
+    shared = shared_of(case)
+    s, t = weld(case.source, case.indices), weld(case.target, case.indices)
+    facts = {k: v for k, v in shared.quality.items() if k not in
+             ("charts", "flipped_triangles", "degenerate_triangles", "boundary_crossings", "overlap", "space_used",
+              "inside_unit_square", "inputs")}
+    alone = assess(shared, s, t, case.tris, case.points, case.indices, SIZE, ((1024, 1024), (1024, 1024)), facts)
+    assert alone == shared.quality

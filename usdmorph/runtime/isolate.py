@@ -105,9 +105,14 @@ def _before_job(module) -> None:
         module._usdmorph_before_job_done = True
 
 
-def child_main(ahead: str = "") -> None:
+def child_main(ahead: str = "", nice: int = 0) -> None:
     """The child's side: a pickled job on stdin, a pickled answer on the original stdout.
-    ``ahead``: a module to import while the job has not come yet (a ``Child`` started early)."""
+    ``ahead``: a module to import while the job has not come yet (a ``Child`` started early);
+    ``nice``: so much lower a priority (a child started long before its job yields the cores
+    to the parent meanwhile; once the parent waits for it, it has them)."""
+    if nice:
+        with contextlib.suppress(OSError, AttributeError):
+            os.nice(nice)
     if ahead:
         with contextlib.suppress(Exception):  # the job's own import reports any failure
             _before_job(importlib.import_module(ahead))
@@ -182,10 +187,10 @@ class Child:
     the files are being written). ``run`` sends the job once; leaving the ``with`` block kills
     a child that was never given one."""
 
-    def __init__(self, module: str):
+    def __init__(self, module: str, nice: int = 0):
         here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
         code = (f"import sys; sys.path.insert(0, {here!r}); from usdmorph.runtime.isolate import child_main; "
-                f"child_main({module!r})")
+                f"child_main({module!r}, {int(nice)})")
         self.module = module
         # one BLAS thread: the child does no linear algebra, and each of OpenBLAS's threads maps
         # buffers that count against the address-space cap

@@ -10,6 +10,7 @@ itself from the better input piece (``injectivity``), and pack the charts into [
 from __future__ import annotations
 
 import logging
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -83,10 +84,11 @@ def _arap_layout(s_vals, t_vals, tri_values, labels, count, k, rest, area3d, ble
 
 def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np.ndarray, points_tgt: np.ndarray,
                face_indices: np.ndarray, blend: float, size: int, padding: int | None = None,
-               tiles: int = 0) -> tuple[SharedUV, dict]:
+               tiles: int = 0, known: dict | None = None) -> tuple[SharedUV, dict]:
     """The ``arap`` shared map (module docstring); returns it and the per-step facts.
     ``padding``: texels between charts (default ``packing.default_padding(size)``); ``tiles``:
-    pack into that many UDIM tiles of ``size``² instead of [0, 1]² (``packing.pack``)."""
+    pack into that many UDIM tiles of ``size``² instead of [0, 1]² (``packing.pack``).
+    ``known``: filled with "shared" -> (charts, labels, faults) of the map made, for ``assess``."""
     pairs, corner_index, interpolation = shared_corner_index(source, target)
     tri_values = corner_index[tris.corners]
     k = len(pairs)
@@ -153,6 +155,8 @@ def build_arap(source: UVSet, target: UVSet, tris: Triangulation, points_src: np
         interpolation = "faceVarying"
     count, labels = chart_labels(out_index[tris.corners])
     final = faults_of(out_values, out_index, tris, labels, count)
+    if known is not None:
+        known["shared"] = (count, labels, final)
     shared = SharedUV(
         values=out_values, corner_index=out_index, interpolation=interpolation, method="arap", blend=float(blend),
         rotation_degrees=float(np.degrees(estimate_rotation(source.corners()[tris.corners], target.corners()[tris.corners]))),
@@ -289,32 +293,52 @@ def build_shared_map(source: UVSet, target: UVSet, tris: Triangulation, points_s
     if method not in METHODS:
         raise ValueError(f"unknown uv method {method!r}; choose from {', '.join(METHODS)}")
     source, target = weld(source, face_indices), weld(target, face_indices)
-    if method == "rotate":
-        if tiles:
-            raise ValueError("UDIM output needs the arap method, which packs charts")
-        shared, facts = build_shared_uv(source, target, tris, blend=blend), {}
-    else:  # arap
-        shared, facts = build_arap(source, target, tris, points_src, points_tgt, face_indices, blend, size, padding,
-                                   tiles)
-    grid = udim_layout(tiles_used(shared.corners()[tris.corners])) if tiles else (1, 1)
-    quality = assess(shared, source, target, tris, points_src, face_indices, size, input_sizes, facts, grid)
+    if method == "rotate" and tiles:
+        raise ValueError("UDIM output needs the arap method, which packs charts")
+    known: dict = {}
+    # the input maps' own charts and faults need neither the other map nor the shared one: they
+    # are measured in a second thread while the map is built (numpy and scipy release the GIL)
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="usdmorph-assess") as pool:
+        inputs = pool.submit(lambda: {name: own_faults(m, tris) for name, m in (("source", source), ("target", target))})
+        if method == "rotate":
+            shared, facts = build_shared_uv(source, target, tris, blend=blend), {}
+        else:  # arap
+            shared, facts = build_arap(source, target, tris, points_src, points_tgt, face_indices, blend, size, padding,
+                                       tiles, known=known)
+        known.update(inputs.result())
+        grid = udim_layout(tiles_used(shared.corners()[tris.corners])) if tiles else (1, 1)
+        quality = assess(shared, source, target, tris, points_src, face_indices, size, input_sizes, facts, grid,
+                         known=known, pool=pool)
     return replace(shared, quality=quality)
 
 
 
+def own_faults(m: UVSet, tris: Triangulation):
+    """(charts, labels, faults) of a map against its own islands."""
+    count, labels = chart_labels(m.corner_index[tris.corners])
+    return count, labels, faults_of(m.values, m.corner_index, tris, labels, count)
+
+
 def assess(shared: SharedUV, source: UVSet, target: UVSet, tris: Triangulation, points: np.ndarray,
-           face_indices: np.ndarray, size: int, input_sizes, facts: dict, grid: tuple[int, int] = (1, 1)) -> dict:
+           face_indices: np.ndarray, size: int, input_sizes, facts: dict, grid: tuple[int, int] = (1, 1), *,
+           known: dict | None = None, pool: ThreadPoolExecutor | None = None) -> dict:
     """The quality report of ``shared`` against both input maps (``uv/quality``). ``size``: one
-    tile's side; ``grid``: the (columns, rows) of UDIM tiles the shared map spans."""
+    tile's side; ``grid``: the (columns, rows) of UDIM tiles the shared map spans. ``known``:
+    "source" / "target" / "shared" -> ``own_faults`` already measured; ``pool``: a thread for
+    the source's distortion while this one measures the target's."""
     _rest, area3d = arap.rest_frames(points, face_indices[tris.corners])
     sh_tri = shared.corners()[tris.corners]
     maps = {"source": source.corners()[tris.corners], "target": target.corners()[tris.corners]}
     # each map against its own islands (the shared map's islands are its charts)
     own, charts = {}, {}
     for name, m in (("source", source), ("target", target), ("shared", shared)):
-        charts[name] = chart_labels(m.corner_index[tris.corners])
-        own[name] = faults_of(m.values, m.corner_index, tris, charts[name][1], charts[name][0])
+        count, labels, faults = (known or {}).get(name) or own_faults(m, tris)
+        charts[name], own[name] = (count, labels), faults
     count, labels = charts["shared"]
+    # numpy only (no parallel kernel), so safe beside this thread: the source's in the pool
+    pending = pool.submit(uv_quality.distortion, sh_tri, maps["source"], area3d) if pool is not None else None
+    spread = {"target": uv_quality.distortion(sh_tri, maps["target"], area3d)}
+    spread["source"] = pending.result() if pending is not None else uv_quality.distortion(sh_tri, maps["source"], area3d)
     lo, hi = sh_tri.reshape(-1, 2).min(axis=0), sh_tri.reshape(-1, 2).max(axis=0)
     cols, rows = grid
     tiled = sh_tri / np.array([cols, rows], dtype=np.float64)  # the tiles side by side in [0, 1]²
@@ -335,7 +359,7 @@ def assess(shared: SharedUV, source: UVSet, target: UVSet, tris: Triangulation, 
             "degenerate_triangles": int(own[name].degenerate.sum()),
             "boundary_crossings": int(own[name].crossings.sum()),
             "overlap": round(uv_quality.overlap(tri, tuple(min(int(s), 2048) for s in in_size)), 6),
-            "distortion": uv_quality.distortion(sh_tri, tri, area3d),
+            "distortion": spread[name],
             "texel_density_retained": uv_quality.density_retained(sh_tri, tri, labels, count, area3d, size, tuple(in_size)),
         }
     quality.update(facts)
