@@ -315,7 +315,8 @@ def decode_beside_shared_map(inputs: Inputs, o: MorphOptions, timer) -> tuple[De
 
     def timed():
         t0 = time.perf_counter()
-        decoded = decode_textures(inputs, o.textures)
+        with image_read.decoding_aside():  # one core for the decoders, the other for the map
+            decoded = decode_textures(inputs, o.textures)
         return decoded, round(time.perf_counter() - t0, 4)
 
     log.info("decoding textures beside the shared map")

@@ -325,3 +325,17 @@ def test_a_mirroring_transform_keeps_the_faces_facing_out(tmp_path, caplog):
     assert mesh.GetOrientationAttr().Get() == "leftHanded"
     assert np.allclose(np.asarray(mesh.GetPointsAttr().Get(1))[:, 0], -points[:, 0])
     assert any("mirrored by its transform" in m for m in caplog.messages)
+
+
+def test_decoding_aside_uses_one_thread_and_gives_the_rest_back():
+    import OpenEXR
+    import OpenImageIO as oiio
+
+    image_read.configure(3)
+    try:
+        with image_read.decoding_aside():
+            assert (oiio.get_int_attribute("threads"), oiio.get_int_attribute("exr_threads"),
+                    OpenEXR.global_thread_count()) == (1, 1, 1)
+        assert (oiio.get_int_attribute("threads"), OpenEXR.global_thread_count()) == (3, 3)
+    finally:
+        image_read.configure(0)

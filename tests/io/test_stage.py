@@ -235,6 +235,23 @@ def test_a_stage_whose_texture_went_missing_fails_its_read_back(morphed, tmp_pat
         usd_write.verify_stage(str(staged), samples, str(gone.parent))
 
 
+def test_the_fallback_keys_are_the_cross_fades_of_the_warped_ends(morphed):
+    # the keys are blended straight into half floats as they are written (write_exr_blend)
+    _n, _s, _t, result, stage = morphed
+    folder = os.path.dirname(result.textures[0])
+    src = image_read.read_texture(os.path.join(folder, "source_warped.exr")).pixels
+    tgt = image_read.read_texture(os.path.join(folder, "target_warped.exr")).pixels
+    keys = sorted(n for n in os.listdir(folder) if n.startswith("blend_"))
+    assert keys
+    for name in keys:
+        path = os.path.join(folder, name)
+        w = float(image_read.oiio.ImageInput.open(path).spec().get_string_attribute("usdmorph:blendWeight"))
+        assert 0 < w < 1
+        key = image_read.read_texture(path).pixels
+        # the ends were rounded to half on their own: within half's rounding of the blend
+        np.testing.assert_allclose(key, (1 - w) * src + w * tgt, rtol=2e-3, atol=2e-4)
+
+
 def test_texture_morph_api_records_provenance(morphed):
     _n, src, tgt, result, stage = morphed
     prim = _mesh(stage).GetPrim()

@@ -170,3 +170,30 @@ def test_the_compiled_half_conversion_gives_numpys_bits():
     got = to_half_planes(values.reshape(1, -1, 1))[0, 0].view(np.uint16)
     assert np.array_equal(got, expected)
     assert np.isnan(to_half_planes(np.full((1, 2, 1), np.nan, np.float32))).all()
+
+
+def _half_bits_equal(got, expected):
+    g, e = np.asarray(got).view(np.uint16), np.asarray(expected).view(np.uint16)
+    return np.array_equal(g, e) or bool(np.all((g == e) | (np.isnan(np.asarray(got)) & np.isnan(np.asarray(expected)))))
+
+
+def test_clamped_half_conversion_and_the_fused_blend_are_clip_then_convert():
+    """An EXR's half pixels: +-65504 beyond half's range, infinities included (write_exr's
+    clamp, now in the conversion); a fallback key's blend goes to half in the same pass
+    (``blend_to_half_planes``) and gives the bits of cross_fade then clip then convert."""
+    from usdmorph.warp.blend import cross_fade
+    from usdmorph.warp.half import blend_to_half_planes, to_half_planes
+
+    rng = np.random.default_rng(5)
+    edges = np.array([65504.0, 65504.004, 65519.99, 65520.0, 70000.0, 1e30, np.inf, 2.0**-25, 0.0], np.float32)
+    sample = rng.integers(0, 2**32, 100_000, dtype=np.uint64).astype(np.uint32).view(np.float32)
+    values = np.concatenate([edges, -edges, sample, [np.nan]]).astype(np.float32).reshape(1, -1, 1)
+    with np.errstate(all="ignore"):
+        clipped = np.clip(values, -65504.0, 65504.0).astype(np.float16)
+        assert _half_bits_equal(to_half_planes(values, clamp=True)[0], clipped[..., 0])
+        a = (rng.standard_normal((37, 29, 3)) * 40000).astype(np.float32)
+        b = (rng.standard_normal((37, 29, 3)) * 40000).astype(np.float32)
+        a[0, 0, 0], a[1, 1, 1], b[2, 2, 2] = np.inf, np.nan, -np.inf
+        for w in (0.0, 0.25, 0.5, 1.0 / 3.0, 1.0):
+            expected = np.moveaxis(np.clip(cross_fade(a, b, w), -65504.0, 65504.0).astype(np.float16), 2, 0)
+            assert _half_bits_equal(blend_to_half_planes(a, b, w), expected), w

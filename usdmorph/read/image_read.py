@@ -51,10 +51,29 @@ def configure(threads: int = 0) -> None:
     oiio.attribute("limits:imagesize_MB", MAX_IMAGE_MB)
     oiio.attribute("limits:resolution", MAX_RESOLUTION)
     oiio.attribute("limits:channels", MAX_CHANNELS)
-    n = int(threads) if threads else (os.cpu_count() or 1)
+    _set_threads(int(threads) if threads else (os.cpu_count() or 1))
+
+
+def _set_threads(n: int) -> None:
+    _threads[0] = n
     oiio.attribute("threads", n)
     oiio.attribute("exr_threads", n)
     OpenEXR.set_global_thread_count(n)  # its default is 0: compression on the calling thread
+
+
+_threads = [0]  # what configure() set
+
+
+@contextlib.contextmanager
+def decoding_aside(threads: int = 1):
+    """Decoders on at most ``threads`` threads meanwhile (a decode in a thread beside work that
+    needs a core of its own), then back to what ``configure`` set."""
+    configured = _threads[0] or (os.cpu_count() or 1)
+    _set_threads(min(threads, configured))
+    try:
+        yield
+    finally:
+        _set_threads(configured)
 
 
 def _oiio_error(inp=None) -> str:

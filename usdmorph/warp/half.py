@@ -38,19 +38,54 @@ def _half_bits(bits):
     return sign | np.uint16(base)
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _half_bits_clamped(bits):
+    """``_half_bits`` of the value clamped to half's range first (beyond +-65504, infinities
+    included, the largest finite half; NaN stays NaN): as ``np.clip(v, -65504, 65504)`` then
+    converted, without the pass over the pixels that clipping costs."""
+    mag = bits & np.uint32(0x7FFFFFFF)
+    if mag > np.uint32(0x477FE000) and mag <= np.uint32(0x7F800000):  # beyond 65504, up to infinity
+        return np.uint16((bits >> np.uint32(16)) & np.uint32(0x8000)) | np.uint16(0x7BFF)
+    return _half_bits(bits)
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _to_half(bits, out):
+def _to_half(bits, out, clamp):
     h, w, c = bits.shape
     for y in numba.prange(h):
         for x in range(w):
             for k in range(c):
-                out[k, y, x] = _half_bits(bits[y, x, k])
+                out[k, y, x] = _half_bits_clamped(bits[y, x, k]) if clamp else _half_bits(bits[y, x, k])
 
 
-def to_half_planes(pixels: np.ndarray) -> np.ndarray:
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _blend_to_half(a, b, weight, out):
+    h, w, c = a.shape
+    for y in numba.prange(h):
+        row = np.empty((w, c), dtype=np.float32)
+        for x in range(w):
+            for k in range(c):  # warp.blend.cross_fade's arithmetic, to the same float32
+                row[x, k] = (1.0 - weight) * a[y, x, k] + weight * b[y, x, k]
+        bits = row.view(np.uint32)
+        for x in range(w):
+            for k in range(c):
+                out[k, y, x] = _half_bits_clamped(bits[x, k])
+
+
+def to_half_planes(pixels: np.ndarray, clamp: bool = False) -> np.ndarray:
     """(c, h, w) float16: the channels of (h, w, c) float32 ``pixels`` as contiguous planes,
-    in one pass over them."""
+    in one pass over them; ``clamp``: values beyond half's range become +-65504 (an EXR's
+    pixels), else infinity as numpy's conversion."""
     src = np.ascontiguousarray(pixels, dtype=np.float32)
     out = np.empty((src.shape[2], *src.shape[:2]), dtype=np.uint16)
-    _to_half(src.view(np.uint32), out)
+    _to_half(src.view(np.uint32), out, bool(clamp))
+    return out.view(np.float16)
+
+
+def blend_to_half_planes(a: np.ndarray, b: np.ndarray, weight: float) -> np.ndarray:
+    """``to_half_planes(cross_fade(a, b, weight), clamp=True)`` in one pass, without the
+    float32 image between (a fallback key's pixels go straight to its EXR)."""
+    a32, b32 = (np.ascontiguousarray(x, dtype=np.float32) for x in (a, b))
+    out = np.empty((a32.shape[2], *a32.shape[:2]), dtype=np.uint16)
+    _blend_to_half(a32, b32, float(weight), out)
     return out.view(np.float16)

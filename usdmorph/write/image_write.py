@@ -22,32 +22,57 @@ def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = N
     """Write (h, w, len(layout)) float32 scene-linear as an EXR with the layout's channels (Y,
     Y A, R G B or R G B A; colour straight, see ``channels``): scanlines, or 64x64 tiles with a
     full MIP pyramid (2x2 box-filtered levels down to 1x1) when ``tiled``, what farm renderers
-    read fastest.
+    read fastest. Half floats beyond half's range are clamped to +-65504, never infinity.
 
     No DateTime or host data is stamped, so equal pixels give equal bytes (faults.md R11).
     """
     data = np.asarray(pixels, dtype=np.float32)
-    if half and data.size and (data.max() > 65504.0 or data.min() < -65504.0):
-        data = np.clip(data, -65504.0, 65504.0)  # beyond half's range: clamp, never inf
+    names, metadata = _checked(data.shape, layout, metadata)
+    if tiled:
+        if half and data.size and (data.max() > 65504.0 or data.min() < -65504.0):
+            data = np.clip(data, -65504.0, 65504.0)  # maketx converts to half itself
+        _write_tiled_exr(path, data, metadata, half, compression, names)
+        return
+    if half:  # one compiled pass over the pixels (twice numpy's speed on two cores), clamping as it goes
+        from ..warp.half import to_half_planes  # numba: not for the verifier, which only reads
+
+        planes = list(to_half_planes(data, clamp=True))
+    else:
+        planes = [np.ascontiguousarray(data[..., i]) for i in range(len(names))]
+    _write_scanlines(path, planes, names, metadata, compression)
+
+
+def write_exr_blend(path: str, a: np.ndarray, b: np.ndarray, weight: float, metadata: dict[str, str] | None = None,
+                    half: bool = True, compression: str = "zip", tiled: bool = False, layout: str = "RGB") -> None:
+    """``write_exr`` of ``warp.blend.cross_fade(a, b, weight)``, the same bytes; for half
+    scanlines the blend goes straight to half floats in one pass, with no float32 image between."""
+    if tiled or not half:
+        from ..warp.blend import cross_fade
+
+        write_exr(path, cross_fade(a, b, weight), metadata, half, compression, tiled, layout)
+        return
+    from ..warp.half import blend_to_half_planes
+
+    names, metadata = _checked(np.shape(a), layout, metadata)
+    if np.shape(b) != np.shape(a):
+        raise ValueError(f"cannot blend pixels of shapes {np.shape(a)} and {np.shape(b)}")
+    _write_scanlines(path, list(blend_to_half_planes(a, b, weight)), names, metadata, compression)
+
+
+def _checked(shape: tuple, layout: str, metadata: dict | None) -> tuple[list[str], dict]:
     names = [*layout]
-    if data.ndim != 3 or data.shape[2] != len(names):
-        raise ValueError(f"pixels of shape {data.shape} do not hold the channels {layout}")
+    if len(shape) != 3 or shape[2] != len(names):
+        raise ValueError(f"pixels of shape {shape} do not hold the channels {layout}")
     metadata = dict(metadata or {})
     if channels.has_alpha(layout):
         metadata[STRAIGHT_ALPHA_KEY] = "straight: colour is not premultiplied, as UsdPreviewSurface's diffuseColor"
-    if tiled:
-        _write_tiled_exr(path, data, metadata, half, compression, names)
-        return
+    return names, metadata
+
+
+def _write_scanlines(path: str, planes: list, names: list[str], metadata: dict, compression: str) -> None:
     header = {"compression": _EXR_CODES[compression], "type": OpenEXR.scanlineimage}
-    for key, value in sorted((metadata or {}).items()):
+    for key, value in sorted(metadata.items()):
         header[key] = str(value)
-
-    if half:  # one compiled pass over the pixels (twice numpy's speed on two cores)
-        from ..warp.half import to_half_planes  # numba: not for the verifier, which only reads
-
-        planes = list(to_half_planes(data))
-    else:
-        planes = [np.ascontiguousarray(data[..., i]) for i in range(len(names))]
     try:
         OpenEXR.File(header, dict(zip(names, planes))).write(path)
     except Exception as exc:  # noqa: BLE001 - OpenEXR raises RuntimeError/OSError alike

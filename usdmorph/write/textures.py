@@ -41,6 +41,16 @@ class _Writer:
                                   compression=self.exr.compression, tiled=self.exr.tiled, layout=layout,
                                   metadata={**metadata, **({"usdmorph:udimTile": str(tile)} if tile else {})})
 
+    def blend(self, name: str, a: np.ndarray, b: np.ndarray, weight: float, layout: str, metadata: dict) -> None:
+        """``self(name, cross_fade(a, b, weight), ...)``: the same files, the blend made as written."""
+        cuts = zip(tiles_of(name, a, self.textures.used, self.grid, self.size),
+                   tiles_of(name, b, self.textures.used, self.grid, self.size))
+        for (tile, file, cut_a), (_t, _f, cut_b) in cuts:
+            progress.note(f"writing {file}")
+            image_write.write_exr_blend(self.staging.texture_path(file), cut_a, cut_b, weight, half=self.exr.half,
+                                        compression=self.exr.compression, tiled=self.exr.tiled, layout=layout,
+                                        metadata={**metadata, **({"usdmorph:udimTile": str(tile)} if tile else {})})
+
 
 def write_textures(staging, textures: TextureSet, warped: dict, sources: dict, extra, grid: tuple[int, int],
                    size: int, exr) -> None:
@@ -54,10 +64,9 @@ def write_textures(staging, textures: TextureSet, warped: dict, sources: dict, e
     for role in ("source", "target"):
         emit(textures.colour[role], warped[role], textures.layout,
              {"software": tool, "usdmorph:inputTexture": os.path.basename(sources[role]), "oiio:ColorSpace": space})
-    blend = None
-    for (_t, w), name in list(zip(textures.keys, textures.key_names))[1:-1]:
-        blend = cross_fade(warped["source"], warped["target"], w, out=blend)  # thesis eq. 3.13
-        emit(name, blend, textures.layout, {"software": tool, "usdmorph:blendWeight": f"{w:.6g}", "oiio:ColorSpace": space})
+    for (_t, w), name in list(zip(textures.keys, textures.key_names))[1:-1]:  # thesis eq. 3.13
+        emit.blend(name, warped["source"], warped["target"], w, textures.layout,
+                   {"software": tool, "usdmorph:blendWeight": f"{w:.6g}", "oiio:ColorSpace": space})
     for ch in extra:
         if ch.textured:
             _write_input(emit, textures, ch, tool, space)
