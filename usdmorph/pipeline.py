@@ -173,7 +173,7 @@ VERIFIER_NICE = 10
 
 #: the kernels the shared map calls, loaded while the reader child works; the others (the
 #: warps', the path's) load in a thread beside the shared map, which leaves a core idle
-EARLY_KERNELS = ("usdmorph.uv.", "usdmorph.raster.", "usdmorph.correspond.")
+EARLY_KERNELS = ("usdmorph.uv.", "usdmorph.raster.", "usdmorph.correspond.", "usdmorph.triangles.")
 
 
 def _preload(early: bool) -> None:

@@ -1,5 +1,8 @@
-"""Triangle helpers every room uses (numpy only): signed areas, edge matrices and their 2x2
-inverses, the one test for a degenerate triangle, orientation counts, and UV islands.
+"""Triangle helpers every room uses: signed areas, edge matrices and their 2x2 inverses, the
+one test for a degenerate triangle, orientation counts, and UV islands. Signed areas and the
+degenerate test run tens of times on every triangle of a shared map: for (t, 3, 2) float64
+triangles they are compiled loops (numba; the same bits as the numpy expressions, tested),
+numpy otherwise.
 
 Triangles are (t, 3, 2) arrays of corner positions (st or pixels); a UV map's triangles also
 come as (t, 3) value indices (``tri_values``), which say which corners share a UV value;
@@ -8,14 +11,47 @@ come as (t, 3) value indices (``tri_values``), which say which corners share a U
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from .model import UVSet
 from .tolerances import DEGENERATE_AREA, FLOAT32_UV_NOISE
 
 
+def _compiled(tri_st) -> bool:
+    return isinstance(tri_st, np.ndarray) and tri_st.dtype == np.float64 and tri_st.ndim == 3 and tri_st.shape[1:] == (3, 2)
+
+
+@numba.njit(cache=True, nogil=True)
+def _signed_areas(t):
+    out = np.empty(t.shape[0])
+    for i in range(t.shape[0]):
+        a0, a1 = t[i, 1, 0] - t[i, 0, 0], t[i, 1, 1] - t[i, 0, 1]
+        b0, b1 = t[i, 2, 0] - t[i, 0, 0], t[i, 2, 1] - t[i, 0, 1]
+        out[i] = 0.5 * (a0 * b1 - a1 * b0)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _degenerate(t, k_area, k_noise):
+    out = np.empty(t.shape[0], dtype=np.bool_)
+    for i in range(t.shape[0]):
+        a0, a1 = t[i, 1, 0] - t[i, 0, 0], t[i, 1, 1] - t[i, 0, 1]
+        b0, b1 = t[i, 2, 0] - t[i, 0, 0], t[i, 2, 1] - t[i, 0, 1]
+        c0, c1 = b0 - a0, b1 - a1
+        longest2 = max(max(a0 * a0 + a1 * a1, b0 * b0 + b1 * b1), c0 * c0 + c1 * c1)
+        out[i] = abs(a0 * b1 - a1 * b0) <= k_area * longest2 + k_noise * np.sqrt(longest2)
+    return out
+
+
 def signed_areas(tri_st: np.ndarray) -> np.ndarray:
     """(t, 3, 2) -> (t,) signed areas, positive for counter-clockwise corners in st."""
+    if _compiled(tri_st):
+        return _signed_areas(np.ascontiguousarray(tri_st))
+    return _signed_areas_numpy(tri_st)
+
+
+def _signed_areas_numpy(tri_st: np.ndarray) -> np.ndarray:
     a = tri_st[:, 1] - tri_st[:, 0]
     b = tri_st[:, 2] - tri_st[:, 0]
     return 0.5 * (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
@@ -111,6 +147,12 @@ def degenerate_mask(tri_st: np.ndarray) -> np.ndarray:
     Twice the area at most ``DEGENERATE_AREA`` of the longest edge squared plus two float32
     ulps (``FLOAT32_UV_NOISE``, at 1.0) times the longest edge: UVs stored as float32 carry that
     much noise, so a smaller area has no reliable sign."""
+    if _compiled(tri_st):
+        return _degenerate(np.ascontiguousarray(tri_st), DEGENERATE_AREA, FLOAT32_UV_NOISE)
+    return _degenerate_numpy(tri_st)
+
+
+def _degenerate_numpy(tri_st: np.ndarray) -> np.ndarray:
     a = tri_st[:, 1] - tri_st[:, 0]
     b = tri_st[:, 2] - tri_st[:, 0]
     c = b - a

@@ -31,7 +31,7 @@ ROOMS = {
     "pxr": ("read/usd_", "write/usd_", "write/schema.py", "preview/usd_scene.py"),
     "OpenImageIO": ("read/image_", "write/image_"),
     "OpenEXR": ("read/image_", "write/image_"),
-    "numba": ("raster.py", "uv/arap.py", "uv/injectivity.py", "warp/", "shape/path.py"),
+    "numba": ("raster.py", "triangles.py", "uv/arap.py", "uv/injectivity.py", "warp/", "shape/path.py"),
     "xatlas": ("uv/packing.py",),
     "igl": ("correspond/surface.py", "uv/untangle.py"),
     "mitsuba": ("preview/render.py",),

@@ -197,3 +197,21 @@ def test_clamped_half_conversion_and_the_fused_blend_are_clip_then_convert():
         for w in (0.0, 0.25, 0.5, 1.0 / 3.0, 1.0):
             expected = np.moveaxis(np.clip(cross_fade(a, b, w), -65504.0, 65504.0).astype(np.float16), 2, 0)
             assert _half_bits_equal(blend_to_half_planes(a, b, w), expected), w
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(-9, 4))
+def test_the_compiled_triangle_tests_give_the_numpy_expressions_bits(seed, exponent):
+    # signed areas and the degenerate test run compiled on (t, 3, 2) float64 triangles
+    from usdmorph import triangles
+
+    rng = np.random.default_rng(seed)
+    tri = rng.standard_normal((300, 3, 2)) * 10.0**exponent
+    tri[::4, 2] = tri[::4, 1] + rng.standard_normal((75, 2)) * 1e-12  # about degenerate
+    tri[::9, 1] = tri[::9, 0]  # exactly
+    assert np.array_equal(triangles.signed_areas(tri), triangles._signed_areas_numpy(tri))
+    assert np.array_equal(triangles.degenerate_mask(tri), triangles._degenerate_numpy(tri))
+    view = tri[:, :, ::-1]  # not contiguous: copied, same answer
+    assert np.array_equal(triangles.signed_areas(view), triangles._signed_areas_numpy(view))
+    f32 = tri.astype(np.float32)  # other dtypes keep numpy's arithmetic
+    assert np.array_equal(triangles.signed_areas(f32), triangles._signed_areas_numpy(f32))
