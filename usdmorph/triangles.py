@@ -167,7 +167,50 @@ def weld(uv: UVSet, face_indices: np.ndarray) -> UVSet:
     one value per face corner). Only where a point has two different st is there a seam."""
     if uv.interpolation == "vertex" or len(uv.corner_index) == 0:
         return uv
-    st = uv.values[uv.corner_index]
+    st = np.ascontiguousarray(uv.values[uv.corner_index], dtype=np.float64)
+    points = np.ascontiguousarray(face_indices, dtype=np.int64)
+    if len(points) == len(st) and points.min() >= 0 and np.all(np.isfinite(st)):
+        values, corner_index = _weld(points, st)
+        return UVSet(uv.name, values, corner_index, uv.interpolation)
+    return _weld_numpy(uv, st, face_indices)
+
+
+@numba.njit(cache=True, nogil=True)
+def _weld(points, st):
+    """``_weld_numpy``'s answer in linear time: corners counted into their points in file order,
+    each point's few corners sorted by (s, t) (stable), equal neighbours merged."""
+    n = len(points)
+    start = np.zeros(points.max() + 2, dtype=np.int64)
+    for i in range(n):
+        start[points[i] + 1] += 1
+    for p in range(1, len(start)):
+        start[p] += start[p - 1]
+    fill = start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        order[fill[points[i]]] = i
+        fill[points[i]] += 1
+    for p in range(len(start) - 1):
+        for j in range(start[p] + 1, start[p + 1]):
+            c = order[j]
+            k = j - 1
+            while k >= start[p] and (st[order[k], 0] > st[c, 0] or (st[order[k], 0] == st[c, 0] and st[order[k], 1] > st[c, 1])):
+                order[k + 1] = order[k]
+                k -= 1
+            order[k + 1] = c
+    corner_index = np.empty(n, dtype=np.int64)
+    values = np.empty((n, 2))
+    group = -1
+    for j in range(n):
+        c = order[j]
+        if j == 0 or points[c] != points[order[j - 1]] or st[c, 0] != st[order[j - 1], 0] or st[c, 1] != st[order[j - 1], 1]:
+            group += 1
+            values[group, 0], values[group, 1] = st[c, 0], st[c, 1]
+        corner_index[c] = group
+    return values[: group + 1].copy(), corner_index
+
+
+def _weld_numpy(uv: UVSet, st: np.ndarray, face_indices: np.ndarray) -> UVSet:
     order = np.lexsort((st[:, 1], st[:, 0], face_indices))
     key = np.column_stack([face_indices[order], st[order]])
     fresh = np.ones(len(order), dtype=bool)

@@ -215,3 +215,21 @@ def test_the_compiled_triangle_tests_give_the_numpy_expressions_bits(seed, expon
     assert np.array_equal(triangles.signed_areas(view), triangles._signed_areas_numpy(view))
     f32 = tri.astype(np.float32)  # other dtypes keep numpy's arithmetic
     assert np.array_equal(triangles.signed_areas(f32), triangles._signed_areas_numpy(f32))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 400), st.integers(1, 60))
+def test_the_compiled_weld_is_the_sorting_weld(seed, corners, points):
+    # corners of few points, st drawn from a few values (so many are equal), signed zeros among them
+    from usdmorph import triangles
+    from usdmorph.model import UVSet
+
+    rng = np.random.default_rng(seed)
+    pool = np.array([0.0, -0.0, 0.25, 0.5, 1.0, 1e-300, 0.3333333333333333])
+    st_values = pool[rng.integers(0, len(pool), (corners, 2))]
+    face_indices = rng.integers(0, points, corners)
+    uv = UVSet("st", st_values, np.arange(corners), "faceVarying")
+    got = triangles.weld(uv, face_indices)
+    expected = triangles._weld_numpy(uv, st_values, face_indices)
+    assert np.array_equal(got.values, expected.values) and np.array_equal(got.corner_index, expected.corner_index)
+    assert np.array_equal(np.signbit(got.values), np.signbit(expected.values))  # the same corner's zero kept
