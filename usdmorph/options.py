@@ -582,8 +582,9 @@ def morph_parser() -> argparse.ArgumentParser:
     """The ``usdmorph morph`` command line (a batch row is checked with it too)."""
     p = argparse.ArgumentParser(
         prog="usdmorph [morph]",
-        description="Morph the mesh in SOURCE into the mesh in TARGET (same topology, own UVs and textures) "
-        "and write a USD stage with time-sampled points, one shared UV map and cross-faded warped textures.",
+        description="Morph the mesh in SOURCE into the mesh in TARGET (any two textured meshes: of one topology, "
+        "or of two, matched on the surface, with --landmarks where parts differ) and write a USD stage with "
+        "time-sampled points, one shared UV map and cross-faded warped textures.",
         epilog=MORPH_EPILOG,
     )
     p.add_argument("source", help="source USD layer (.usda/.usdc/.usd/.usdz)")

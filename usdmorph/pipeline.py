@@ -21,7 +21,7 @@ import numpy as np
 from . import channels
 from . import report as reporting
 from ._version import __version__
-from .errors import OutputError, quote_path
+from .errors import OutputError, UsdMorphError, quote_path
 from .files import write_json_atomic
 from .material.keys import TextureSet, texture_set
 from .mesh import triangulate
@@ -327,7 +327,11 @@ def decode_beside_shared_map(inputs: Inputs, o: MorphOptions, timer) -> tuple[De
         except BaseException:
             pending.cancel()
             raise
-        decoded, seconds = pending.result()
+        try:
+            decoded, seconds = pending.result()
+        except UsdMorphError:  # again in this thread, where what the decoder printed joins the message
+            t0 = time.perf_counter()
+            decoded, seconds = decode_textures(inputs, o.textures), round(time.perf_counter() - t0, 4)
     timer.times["read_textures"] = seconds
     if decoded.tiles != tiles:  # the header and the decoded image disagree (a data window): map again
         shared = build_shared(inputs, decoded.tiles, o.shared_uv, timer)

@@ -339,3 +339,66 @@ def test_decoding_aside_uses_one_thread_and_gives_the_rest_back():
         assert (oiio.get_int_attribute("threads"), OpenEXR.global_thread_count()) == (3, 3)
     finally:
         image_read.configure(0)
+
+
+def _fd2(capfd):
+    return capfd.readouterr().err
+
+
+def test_a_line_logged_while_another_thread_catches_stderr_is_held_not_swallowed(capfd, monkeypatch):
+    # fd 2 is the whole process's: a decode beside the shared map that caught it swallowed what
+    # the main thread logged meanwhile (the shared map's summary line, at 4096²)
+    import logging
+    import threading
+
+    from usdmorph.runtime import console
+
+    class ToFd2(logging.Handler):
+        def emit(self, record):
+            os.write(2, (record.getMessage() + "\n").encode())
+
+    logger = logging.getLogger("usdmorph.test.console")
+    logger.handlers[:] = [ToFd2()]
+    logger.propagate = False
+    console.guard(logger)
+    caught, said = threading.Event(), threading.Event()
+
+    def decode():
+        with image_read._library_stderr() as printed:
+            os.write(2, b"libpng error: a library's own line\n")
+            caught.set()
+            said.wait(10)
+        decode.printed = printed
+
+    worker = threading.Thread(target=decode)
+    worker.start()
+    caught.wait(10)
+    logger.warning("said while the decoder held stderr")
+    said.set()
+    worker.join()
+    err = _fd2(capfd)
+    assert "said while the decoder held stderr" in err  # held, then written
+    assert "libpng" not in err and decode.printed == ["libpng error: a library's own line"]
+
+
+def test_without_the_guard_only_the_main_thread_catches_stderr(monkeypatch):
+    # a library caller's own handlers are not usdmorph's to hold: decodes off the main thread
+    # then leave fd 2 alone
+    import threading
+
+    from usdmorph.runtime import console
+
+    monkeypatch.setitem(console._state, "guarded", False)
+    before = os.fstat(2)
+    seen = []
+
+    def decode():
+        with image_read._library_stderr():
+            seen.append(os.fstat(2))
+
+    worker = threading.Thread(target=decode)
+    worker.start()
+    worker.join()
+    assert (seen[0].st_dev, seen[0].st_ino) == (before.st_dev, before.st_ino)
+    with image_read._library_stderr():  # the main thread still catches what libpng prints
+        assert (os.fstat(2).st_dev, os.fstat(2).st_ino) != (before.st_dev, before.st_ino)

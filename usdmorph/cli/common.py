@@ -6,6 +6,8 @@ import argparse
 import logging
 import sys
 
+from ..runtime import console
+
 
 def setup_logging(args: argparse.Namespace) -> logging.Logger:
     """stderr at the chosen level ("usdmorph: message", no colour), and ``--log-file`` with
@@ -28,4 +30,5 @@ def setup_logging(args: argparse.Namespace) -> logging.Logger:
         logger.addHandler(file_handler)
         logger.setLevel(logging.DEBUG)
     logger.propagate = False
+    console.guard(logger)  # a decoder catching libpng's lines in another thread holds ours meanwhile
     return logger

@@ -27,6 +27,7 @@ from ..errors import (
     safe_text,
 )
 from ..model import Image
+from ..runtime import console
 from .magic import mismatch
 
 #: decoded-image budget per texture; 16k x 16k RGBA float is 4 GiB
@@ -122,14 +123,20 @@ def _select_channels(names: tuple[str, ...], where: str, data: bool = False) -> 
 @contextlib.contextmanager
 def _library_stderr():
     """Catch what C libraries print on fd 2 while decoding (libpng writes 'libpng error: ...'
-    there itself); yields a list that receives the lines."""
+    there itself); yields a list that receives the lines. fd 2 is the whole process's: usdmorph's
+    own lines wait meanwhile (``runtime/console``); in a library caller's process only the main
+    thread catches (a decode in another thread that fails is decoded again in the main thread
+    for its message, ``pipeline.decode_beside_shared_map``)."""
     lines: list[str] = []
+    if not console.may_catch():
+        yield lines
+        return
     try:
         saved = os.dup(2)
     except OSError:
         yield lines
         return
-    with tempfile.TemporaryFile() as tmp:
+    with tempfile.TemporaryFile() as tmp, console.catching():
         os.dup2(tmp.fileno(), 2)
         try:
             yield lines

@@ -9,6 +9,8 @@ import logging
 import sys
 import time
 
+from . import console
+
 _bars: list = []  # the innermost bar last
 
 
@@ -26,6 +28,7 @@ def steps(enabled: bool = True, total: int | None = None, unit: str = "step", wh
     from tqdm.contrib.logging import logging_redirect_tqdm
 
     with logging_redirect_tqdm(loggers=[logging.getLogger("usdmorph")]):
+        console.guard(logging.getLogger("usdmorph"))  # tqdm's handler waits for a decoder too
         fmt = ("{desc}: {n_fmt}/{total_fmt} " + unit + "s |{bar}| {elapsed}<{remaining} {postfix}" if total
                else "{desc}: {elapsed} {postfix}")
         bar = tqdm(total=total, unit=unit, desc=what, file=sys.stderr, dynamic_ncols=True, leave=False, bar_format=fmt)
@@ -43,13 +46,18 @@ def advance(message: str = "", count: int = 1) -> None:
         bar = _bars[-1]
         if message:
             bar.set_postfix_str(message[:60], refresh=False)
-        bar.update(count)
+        with console.free() as free:
+            if free:
+                bar.update(count)
+            else:  # a decoder holds stderr: counted now, drawn at the next refresh
+                bar.n += count
 
 
 def note(message: str) -> None:
     """Name what runs now within a step (the file being written, the texture being warped)."""
     if _bars:
-        _bars[-1].set_postfix_str(message[:60])
+        with console.free() as free:
+            _bars[-1].set_postfix_str(message[:60], refresh=free)
 
 
 class StepTimer:

@@ -1,0 +1,72 @@
+"""The process's stderr (fd 2), shared between usdmorph's own lines and the C libraries that
+print there themselves (libpng's 'libpng error: ...', which ``read/image_read`` catches by
+pointing fd 2 at a file while it decodes).
+
+A decode in a second thread (beside the shared map) must neither swallow what the main thread
+says meanwhile nor let the library's lines through. Once the command line has called
+``guard``, usdmorph's log handlers and its progress bar write only while no decoder is catching
+fd 2; a line said meanwhile is held and written, in order, when the decoder lets go. A library
+caller's own handlers are not usdmorph's to wrap: without ``guard``, only the main thread
+catches fd 2 (a decode in another thread then lets a library's line through, and swallows
+nothing)."""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import threading
+
+_mutex = threading.Lock()
+_catch = threading.Lock()  # one decoder at a time points fd 2 away
+_state = {"catching": 0, "guarded": False}
+_held: list = []  # (emit, record) said while fd 2 was caught
+
+
+def guard(logger: logging.Logger) -> None:
+    """Make ``logger``'s handlers write only while fd 2 is not caught (see the module)."""
+    for handler in logger.handlers:
+        if getattr(handler, "_usdmorph_guarded", False):
+            continue
+        emit = handler.emit
+
+        def guarded(record, emit=emit):
+            with _mutex:
+                if _state["catching"]:
+                    _held.append((emit, record))
+                    return
+                emit(record)
+
+        handler.emit = guarded
+        handler._usdmorph_guarded = True
+    _state["guarded"] = True
+
+
+def may_catch() -> bool:
+    """Whether this thread may point fd 2 away to catch a library's lines."""
+    return _state["guarded"] or threading.current_thread() is threading.main_thread()
+
+
+@contextlib.contextmanager
+def catching():
+    """Around pointing fd 2 away and back: usdmorph's own lines wait meanwhile."""
+    with _catch:
+        with _mutex:
+            _state["catching"] += 1
+        try:
+            yield
+        finally:
+            with _mutex:
+                _state["catching"] -= 1
+                held = _held[:] if not _state["catching"] else []
+                if held:
+                    del _held[:]
+                for emit, record in held:
+                    emit(record)
+
+
+@contextlib.contextmanager
+def free():
+    """Yields whether fd 2 is usdmorph's to write on now (a progress bar's refresh skips
+    itself otherwise); no decoder starts catching it meanwhile."""
+    with _mutex:
+        yield not _state["catching"]
