@@ -394,3 +394,25 @@ def test_the_report_measured_beside_the_build_is_the_report_measured_after_it(ma
               "inside_unit_square", "inputs")}
     alone = assess(shared, s, t, case.tris, case.points, case.indices, SIZE, ((1024, 1024), (1024, 1024)), facts)
     assert alone == shared.quality
+
+
+def test_a_single_island_map_is_packed_in_one_xatlas_run(monkeypatch):
+    # the area's first guess assumes 60 % packing; one rectangle-like piece packs near 100 %,
+    # which cost a second run (0.3-0.4 s at 100k triangles): one piece is scaled by its extent
+    from usdmorph.uv import packing
+
+    runs = []
+    real = packing._run_xatlas
+
+    def counted(*args):
+        atlas = real(*args)
+        runs.append((atlas.width, atlas.height))
+        return atlas
+
+    monkeypatch.setattr(packing, "_run_xatlas", counted)
+    case = uv_cases.twisted_island(24)
+    shared = shared_of(case, size=1024)
+    assert shared.quality["charts"] == 1 and len(runs) == 1, runs
+    w, h = runs[0]
+    assert 0.85 * 1024 <= max(w, h) <= 1.03 * 1024
+    guarantee_holds(shared, case)

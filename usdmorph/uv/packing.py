@@ -216,8 +216,14 @@ def _xatlas(pts: np.ndarray, tri: np.ndarray, tri_piece: np.ndarray, size: int, 
         return _xatlas_tiles(uv32, idx, mats, area, resolution, pad, size, tiles)
 
     # a first scale from the charts' area at a typical packing efficiency, then corrected once
-    # or twice from the atlas xatlas made (each run costs about a quarter second at 100k faces)
+    # or twice from the atlas xatlas made (each run costs about a quarter second at 100k faces);
+    # one piece alone (a single-island map) fills the atlas along its longest side, which is
+    # exact where the area's guess is a second run (a lat-long sphere's rectangle packs at 1.0)
     tpu = resolution * math.sqrt(0.6 / area) if area > 0 else 1.0
+    if len(tri_piece) and int(tri_piece.max()) == int(tri_piece.min()):
+        extent = _boxed_extent(np.asarray(pts, dtype=np.float64)[np.unique(tri)])
+        if extent > 0:
+            tpu = (resolution - 2 * pad - 2) / extent
     for _attempt in range(8):
         atlas = _run_xatlas(uv32, idx, mats, tpu, 0, pad)
         w, h = int(atlas.width), int(atlas.height)
@@ -234,6 +240,25 @@ def _xatlas(pts: np.ndarray, tri: np.ndarray, tri_piece: np.ndarray, size: int, 
     placed = np.zeros((len(pts), 2))
     placed[vmap.astype(np.int64)] = uv.astype(np.float64) * np.array([w, h])
     return placed, (w, h), pad * size / max(w, h)
+
+
+def _boxed_extent(points: np.ndarray) -> float:
+    """The longer side of the least-area rectangle around ``points`` (n, 2), the way xatlas
+    turns a chart before placing it (to its convex hull's axis); 0 when they span no area."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        hull = points[ConvexHull(points).vertices]
+    except (QhullError, ValueError):  # fewer than three points, or all on a line
+        return 0.0
+    edges = np.roll(hull, -1, axis=0) - hull
+    length = np.hypot(edges[:, 0], edges[:, 1])
+    keep = length > 0
+    u = edges[keep] / length[keep, None]  # each hull edge's direction, and its normal
+    along = hull @ u.T
+    across = hull @ np.stack([-u[:, 1], u[:, 0]], axis=1).T
+    sides = np.stack([np.ptp(along, axis=0), np.ptp(across, axis=0)], axis=1)
+    return float(sides[np.argmin(sides[:, 0] * sides[:, 1])].max())
 
 
 #: xatlas runs spent looking for the largest scale that fits the UDIM tiles
