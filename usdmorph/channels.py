@@ -61,12 +61,24 @@ def srgb_to_linear(c: np.ndarray, levels: int = 0) -> np.ndarray:
     formula's values within float rounding, three times faster. Checked, not assumed: values
     off the levels take the formula."""
     c = np.asarray(c, dtype=np.float32)
-    if levels in (255, 65535) and c.size:
-        scaled = c * np.float32(levels)
-        index = np.rint(scaled)
-        if float(np.abs(scaled - index).max()) <= 1e-3 and index.min() >= 0 and index.max() <= levels:
-            return _srgb_table(levels)[index.astype(np.uint16 if levels == 65535 else np.uint8)]
+    if levels in (255, 65535) and c.size and c.ndim:
+        table, kind = _srgb_table(levels), np.uint16 if levels == 65535 else np.uint8
+        out = np.empty(c.shape, dtype=np.float32)
+        step = max(1, SRGB_CHUNK // max(1, c[:1].size))  # rows at a time: a few MB of temporaries, not 4 images' worth
+        for start in range(0, len(c), step):
+            part = c[start:start + step]
+            scaled = part * np.float32(levels)
+            index = np.rint(scaled)
+            np.subtract(scaled, index, out=scaled)
+            if float(np.abs(scaled, out=scaled).max()) > 1e-3 or index.min() < 0 or index.max() > levels:
+                return _srgb_formula(c)
+            np.take(table, index.astype(kind), out=out[start:start + step])
+        return out
     return _srgb_formula(c)
+
+
+#: values converted at a time by the sRGB table (``srgb_to_linear``)
+SRGB_CHUNK = 1 << 20
 
 
 def _srgb_formula(c: np.ndarray) -> np.ndarray:

@@ -233,3 +233,18 @@ def test_the_compiled_weld_is_the_sorting_weld(seed, corners, points):
     expected = triangles._weld_numpy(uv, st_values, face_indices)
     assert np.array_equal(got.values, expected.values) and np.array_equal(got.corner_index, expected.corner_index)
     assert np.array_equal(np.signbit(got.values), np.signbit(expected.values))  # the same corner's zero kept
+
+
+def test_the_srgb_table_works_in_chunks_and_falls_back_whole(monkeypatch):
+    # a few rows at a time (no image-sized temporaries); one value off the levels in a later
+    # chunk sends the whole image to the formula
+    from usdmorph import channels
+
+    rng = np.random.default_rng(11)
+    img = (rng.integers(0, 256, (37, 5, 4)) / np.float32(255)).astype(np.float32)[..., :3]  # a view, as decoded
+    whole = channels._srgb_table(255)[np.rint(img * np.float32(255)).astype(np.uint8)]
+    monkeypatch.setattr(channels, "SRGB_CHUNK", 16)
+    assert np.array_equal(channels.srgb_to_linear(img, 255), whole)
+    off = img.copy()
+    off[30, 2, 1] = 0.5
+    assert np.array_equal(channels.srgb_to_linear(off, 255), channels._srgb_formula(off))
