@@ -89,6 +89,15 @@ class Decoded:
     half: bool  # the EXRs are half floats
     opacity: bool  # the surface's opacity is the colour's alpha
 
+    def released(self) -> Decoded:
+        """The same, its pixels let go once both are warped (the writing needs only what they
+        were: their paths, sizes and formats): shape-only views of one zero, no memory."""
+        return replace(self, source=_shape_only(self.source), target=_shape_only(self.target))
+
+
+def _shape_only(image: Image) -> Image:
+    return replace(image, pixels=np.broadcast_to(np.float32(0.0), image.pixels.shape))
+
 
 @dataclass(frozen=True)
 class Shared:
@@ -246,6 +255,8 @@ def _steps(output: str, o: MorphOptions, run: Run, src: MeshData, tgt: MeshData)
                     f"{shared.grid[1] * shared.size}"):
         shared = rasterize_shared(inputs, shared, o.shared_uv)
     warped = warp_textures(inputs, decoded, shared, o.textures, timer)
+    if not o.run.debug_images:  # the inputs' pictures are the only later use of their pixels
+        decoded = decoded.released()  # 100 MB at 2048² RGB, 400 MB at 4096², not held while writing
     shape = shape_path(inputs, o.animation, timer)
     textures, job_digest = write_output(output, inputs, decoded, shared, warped, shape, o, run)
     written = [os.path.join(os.path.dirname(os.path.abspath(output)), textures.folder[2:], n) for n in textures.files()]

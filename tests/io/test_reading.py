@@ -402,3 +402,15 @@ def test_without_the_guard_only_the_main_thread_catches_stderr(monkeypatch):
     assert (seen[0].st_dev, seen[0].st_ino) == (before.st_dev, before.st_ino)
     with image_read._library_stderr():  # the main thread still catches what libpng prints
         assert (os.fstat(2).st_dev, os.fstat(2).st_ino) != (before.st_dev, before.st_ino)
+
+
+def test_decoded_textures_let_go_of_their_pixels_and_keep_what_the_report_says():
+    from usdmorph.model import Image
+    from usdmorph.pipeline import Decoded
+
+    img = Image(path="t.png", pixels=np.ones((64, 32, 3), np.float32), source_format="png uint8",
+                source_color_space="sRGB", channels="RGB", metadata={"bits": 8})
+    released = Decoded(img, img, {}, ((32, 64), (32, 64)), "RGB", True, False).released()
+    for kept in (released.source, released.target):
+        assert (kept.width, kept.height, kept.path, kept.source_format) == (32, 64, "t.png", "png uint8")
+        assert kept.pixels.strides == (0, 0, 0) and kept.pixels.base.nbytes <= 4  # one zero, not an image
