@@ -242,23 +242,34 @@ def _xatlas(pts: np.ndarray, tri: np.ndarray, tri_piece: np.ndarray, size: int, 
     return placed, (w, h), pad * size / max(w, h)
 
 
+#: points looked at for one piece's rectangle (``_boxed_extent``)
+BOX_POINTS = 4096
+
+
 def _boxed_extent(points: np.ndarray) -> float:
     """The longer side of the least-area rectangle around ``points`` (n, 2), the way xatlas
-    turns a chart before placing it (to its convex hull's axis); 0 when they span no area."""
-    from scipy.spatial import ConvexHull, QhullError
+    turns a chart before placing it (to its convex hull's axis); 0 when they span no area.
+    Found over the turns of a quarter circle, by degrees and then by fiftieths of one around
+    the best, on at most ``BOX_POINTS`` of the points (a first guess for xatlas's scale, which
+    is checked on its atlas: a dense chart's extremes are within a triangle of them; no hull,
+    as scipy.spatial alone costs 0.15 s to import)."""
+    step = max(1, len(points) // BOX_POINTS)
+    pts = points[::step] - points.mean(axis=0) if len(points) else points
 
-    try:
-        hull = points[ConvexHull(points).vertices]
-    except (QhullError, ValueError):  # fewer than three points, or all on a line
+    def sides(angles):
+        c, s = np.cos(angles), np.sin(angles)
+        along, across = pts @ np.stack([c, s]), pts @ np.stack([-s, c])
+        return np.stack([np.ptp(along, axis=0), np.ptp(across, axis=0)], axis=1)
+
+    if len(pts) < 3:
         return 0.0
-    edges = np.roll(hull, -1, axis=0) - hull
-    length = np.hypot(edges[:, 0], edges[:, 1])
-    keep = length > 0
-    u = edges[keep] / length[keep, None]  # each hull edge's direction, and its normal
-    along = hull @ u.T
-    across = hull @ np.stack([-u[:, 1], u[:, 0]], axis=1).T
-    sides = np.stack([np.ptp(along, axis=0), np.ptp(across, axis=0)], axis=1)
-    return float(sides[np.argmin(sides[:, 0] * sides[:, 1])].max())
+    coarse = np.radians(np.arange(0.0, 90.0, 1.0))
+    best = coarse[np.argmin(np.prod(sides(coarse), axis=1))]
+    fine = best + np.radians(np.arange(-1.0, 1.0, 0.02))
+    box = sides(fine)
+    area = np.prod(box, axis=1)
+    k = int(np.argmin(area))
+    return float(box[k].max()) if area[k] > 0 else 0.0
 
 
 #: xatlas runs spent looking for the largest scale that fits the UDIM tiles
