@@ -414,3 +414,48 @@ def test_decoded_textures_let_go_of_their_pixels_and_keep_what_the_report_says()
     for kept in (released.source, released.target):
         assert (kept.width, kept.height, kept.path, kept.source_format) == (32, 64, "t.png", "png uint8")
         assert kept.pixels.strides == (0, 0, 0) and kept.pixels.base.nbytes <= 4  # one zero, not an image
+
+
+LINES = 20_000
+
+
+def test_lines_logged_while_decoders_catch_and_let_go_keep_their_order_and_never_deadlock(tmp_path):
+    # the held lines are written outside the console's mutex: a StreamHandler takes its own
+    # lock to flush, and a thread logging holds that lock while it asks for the mutex
+    import logging
+    import threading
+    import time
+
+    from usdmorph.runtime import console
+
+    log_path = tmp_path / "log.txt"
+    stream = open(log_path, "w")
+    logger = logging.getLogger("usdmorph.test.order")
+    logger.handlers[:] = [logging.StreamHandler(stream)]
+    logger.propagate = False
+    logger.setLevel(logging.INFO)
+    console.guard(logger)
+    done = threading.Event()
+
+    def decoder():
+        while not done.is_set():
+            with image_read._library_stderr():
+                time.sleep(0.0002)  # long enough that lines are held, and let go while others log
+
+    def talker():
+        for k in range(LINES):
+            logger.info("line %d", k)
+        done.set()
+
+    # all daemons, joined with a deadline: a deadlock fails the test instead of hanging it
+    workers = [threading.Thread(target=decoder, daemon=True) for _ in range(2)]
+    speaker = threading.Thread(target=talker, daemon=True)
+    for w in [*workers, speaker]:
+        w.start()
+    for w in [speaker, *workers]:
+        w.join(30)
+        assert not w.is_alive(), "deadlocked"
+    logger.info("last")
+    stream.close()
+    lines = log_path.read_text().split()
+    assert [ln for ln in lines if ln.isdigit()] == [str(k) for k in range(LINES)] and lines[-1] == "last"

@@ -18,7 +18,7 @@ import threading
 
 _mutex = threading.Lock()
 _catch = threading.Lock()  # one decoder at a time points fd 2 away
-_state = {"catching": 0, "guarded": False}
+_state = {"catching": 0, "flushing": False, "guarded": False}
 _held: list = []  # (emit, record) said while fd 2 was caught
 
 
@@ -31,7 +31,7 @@ def guard(logger: logging.Logger) -> None:
 
         def guarded(record, emit=emit):
             with _mutex:
-                if _state["catching"]:
+                if _state["catching"] or _state["flushing"]:
                     _held.append((emit, record))
                     return
                 emit(record)
@@ -57,11 +57,19 @@ def catching():
         finally:
             with _mutex:
                 _state["catching"] -= 1
-                held = _held[:] if not _state["catching"] else []
-                if held:
-                    del _held[:]
-                for emit, record in held:
+                _state["flushing"] = True  # lines said from now on queue behind the held ones
+            try:
+                while True:  # written outside the mutex: a handler's own lock is taken in there
+                    with _mutex:
+                        if not _held:
+                            _state["flushing"] = False
+                            break
+                        emit, record = _held.pop(0)
                     emit(record)
+            except BaseException:
+                with _mutex:
+                    _state["flushing"] = False
+                raise
 
 
 @contextlib.contextmanager
