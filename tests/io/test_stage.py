@@ -206,19 +206,21 @@ def test_the_read_back_finds_every_file_a_stage_names_and_misses_none(tmp_path):
         os.rename(tmp_path / (gone + ".away"), tmp_path / gone)
 
 
-def test_verifying_a_stage_does_not_open_the_inputs_its_provenance_names(morphed, tmp_path):
-    # UsdUtils.ComputeAllDependencies opened (parsed) both input layers the provenance names;
-    # the read-back only needs the files in the output's own folder
-    _n, src, _tgt, _result, stage = morphed
-    samples = UsdGeom.Mesh(next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))).GetPointsAttr().GetNumTimeSamples()
-    code = textwrap.dedent(f"""
-        from pxr import Sdf
-        from usdmorph.write.usd_write import verify_stage
-        verify_stage({stage.GetRootLayer().realPath!r}, {samples})
-        print(Sdf.Layer.Find({os.path.abspath(src)!r}) is None)
-    """)
+def test_verifying_a_stage_does_not_open_the_inputs_its_provenance_names(tmp_path):
+    # UsdUtils.ComputeAllDependencies opened (parsed) the input layers the provenance names; the
+    # read-back needs only the stage's own files. The input here does not parse: opening it at
+    # all prints USD's syntax error.
+    (tmp_path / "input.usda").write_text("#usda 1.0\n( this is not usd\n")
+    stage = Usd.Stage.CreateNew(str(tmp_path / "m.usda"))
+    mesh = UsdGeom.Mesh.Define(stage, "/M")
+    mesh.GetPointsAttr().Set([(0.0, 0.0, 0.0)], 1)
+    mesh.GetPointsAttr().Set([(1.0, 0.0, 0.0)], 2)
+    mesh.GetPrim().CreateAttribute("usdmorph:source:layer", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath("./input.usda"))
+    stage.Save()
+    code = f"from usdmorph.write.usd_write import verify_stage; verify_stage({str(tmp_path / 'm.usda')!r}, 2); print('ok')"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert out.stdout.split() == ["True"], out.stderr
+    assert out.stdout.split() == ["ok"], out.stderr
+    assert "input.usda" not in out.stderr, out.stderr
 
 
 def test_a_stage_whose_texture_went_missing_fails_its_read_back(morphed, tmp_path):
