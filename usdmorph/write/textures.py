@@ -35,21 +35,21 @@ class _Writer:
         self.staging, self.textures, self.grid, self.size, self.exr = staging, textures, grid, size, exr
 
     def __call__(self, name: str, pixels: np.ndarray, layout: str, metadata: dict) -> None:
-        for tile, file, cut in tiles_of(name, pixels, self.textures.used, self.grid, self.size):
-            progress.note(f"writing {file}")
-            image_write.write_exr(self.staging.texture_path(file), cut, half=self.exr.half,
-                                  compression=self.exr.compression, tiled=self.exr.tiled, layout=layout,
-                                  metadata={**metadata, **({"usdmorph:udimTile": str(tile)} if tile else {})})
+        self._each(name, (pixels,), layout, metadata, lambda path, cut, **kw: image_write.write_exr(path, cut[0], **kw))
 
     def blend(self, name: str, a: np.ndarray, b: np.ndarray, weight: float, layout: str, metadata: dict) -> None:
         """``self(name, cross_fade(a, b, weight), ...)``: the same files, the blend made as written."""
-        cuts = zip(tiles_of(name, a, self.textures.used, self.grid, self.size),
-                   tiles_of(name, b, self.textures.used, self.grid, self.size))
-        for (tile, file, cut_a), (_t, _f, cut_b) in cuts:
+        self._each(name, (a, b), layout, metadata,
+                   lambda path, cut, **kw: image_write.write_exr_blend(path, cut[0], cut[1], weight, **kw))
+
+    def _each(self, name: str, images: tuple, layout: str, metadata: dict, write) -> None:
+        """``write(path, cuts, ...)`` for the one file, or each UDIM tile cut alike from every image."""
+        for parts in zip(*(tiles_of(name, img, self.textures.used, self.grid, self.size) for img in images)):
+            tile, file = parts[0][0], parts[0][1]
             progress.note(f"writing {file}")
-            image_write.write_exr_blend(self.staging.texture_path(file), cut_a, cut_b, weight, half=self.exr.half,
-                                        compression=self.exr.compression, tiled=self.exr.tiled, layout=layout,
-                                        metadata={**metadata, **({"usdmorph:udimTile": str(tile)} if tile else {})})
+            write(self.staging.texture_path(file), [p[2] for p in parts], half=self.exr.half,
+                  compression=self.exr.compression, tiled=self.exr.tiled, layout=layout,
+                  metadata={**metadata, **({"usdmorph:udimTile": str(tile)} if tile else {})})
 
 
 def write_textures(staging, textures: TextureSet, warped: dict, sources: dict, extra, grid: tuple[int, int],
