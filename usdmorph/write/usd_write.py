@@ -155,10 +155,11 @@ def verify_stage(path: str, expect_samples: int = 2, texture_dir: str | None = N
 
 
 def named_assets(layer: Sdf.Layer, folder: str) -> list[str]:
-    """Every file ``layer`` names, anchored at ``folder`` (the layer's own; an anonymous layer has none): its sublayers, references and
-    payloads, and the values (default and time samples) of its asset attributes. Read from the
-    layer alone: unlike UsdUtils.ComputeAllDependencies, the USD files it names (the inputs,
-    in the provenance) are not opened, which cost the verifier a parse of both inputs."""
+    """Every file ``layer`` names, anchored at ``folder`` (the layer's own: an anonymous layer
+    has none): its sublayers, references and payloads, and the values (default and time
+    samples) of its asset attributes. Read from the layer alone: unlike
+    UsdUtils.ComputeAllDependencies, the USD files it names (the inputs, in the provenance)
+    are not opened, which cost the verifier a parse of both inputs."""
     found = list(layer.GetCompositionAssetDependencies())
     kinds = (Sdf.ValueTypeNames.Asset, Sdf.ValueTypeNames.AssetArray)
 
