@@ -107,7 +107,7 @@ def _worker(conn, folder: str) -> None:
     from usdmorph.errors import UsdMorphError
     from usdmorph.read import image_read, usd_mesh
 
-    image_read.configure(1)
+    image_read.configured(1).__enter__()  # this worker process's settings for good
     target = os.path.join(SAMPLES, "box_to_sphere", "sphere.usda")
     while True:
         job = conn.recv()

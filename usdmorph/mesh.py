@@ -121,3 +121,56 @@ def convert_frame(points: np.ndarray, from_up: str, from_mpu: float, to_up: str,
             out = np.stack([x, z, -y], axis=1)
         notes.append(f"rotated {from_up}-up -> {to_up}-up about X")
     return out, "; ".join(notes)
+
+
+# --- a triangle mesh's edges and adjacency (every room asks here) ---------------------------------
+
+def triangle_edges(tris: np.ndarray) -> np.ndarray:
+    """(t, 3, 2): edge k of triangle f runs from its corner k to corner k + 1 (mod 3), so
+    ``[:, 0]`` are the edges 0 -> 1, ``[:, 1]`` 1 -> 2, ``[:, 2]`` 2 -> 0 (the edge opposite corner
+    2, 0 and 1). ``reshape(-1, 2)`` lists them triangle by triangle; ``by_corner`` corner by corner."""
+    tris = np.asarray(tris)
+    return np.stack([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]], axis=1)
+
+
+def by_corner(edges: np.ndarray) -> np.ndarray:
+    """(3t, 2) the (t, 3, 2) ``triangle_edges`` as all edges 0 -> 1, then all 1 -> 2, then 2 -> 0
+    (edge e of the list belongs to triangle e mod t)."""
+    return np.ascontiguousarray(np.swapaxes(edges, 0, 1)).reshape(-1, 2)
+
+
+def undirected_keys(edges: np.ndarray) -> np.ndarray:
+    """(m,) int64 one key per undirected edge of ``edges`` (m, 2) vertex pairs (equal for (a, b)
+    and (b, a))."""
+    e = np.asarray(edges, dtype=np.int64)
+    span = int(e.max(initial=0)) + 1
+    return np.minimum(e[:, 0], e[:, 1]) * span + np.maximum(e[:, 0], e[:, 1])
+
+
+def boundary_edges(tris: np.ndarray) -> np.ndarray:
+    """(m, 2) the edges (as ``by_corner`` lists them) used by exactly one triangle."""
+    e = by_corner(triangle_edges(tris)).astype(np.int64)
+    _u, inverse, counts = np.unique(undirected_keys(e), return_inverse=True, return_counts=True)
+    return e[counts[inverse] == 1]
+
+
+def is_closed(tris: np.ndarray) -> bool:
+    """Every edge is shared by exactly two triangles."""
+    _u, counts = np.unique(undirected_keys(by_corner(triangle_edges(tris))), return_counts=True)
+    return bool(len(counts)) and bool(np.all(counts == 2))
+
+
+def triangle_adjacency(tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """CSR (indptr, indices) int64 of the triangles' dual graph: i and j are neighbours when
+    they share an edge (consecutive triangles around a non-manifold edge)."""
+    from scipy.sparse import coo_matrix
+
+    t = len(tris)
+    key = undirected_keys(by_corner(triangle_edges(tris)))
+    owner = np.tile(np.arange(t), 3)
+    order = np.argsort(key, kind="stable")
+    key, owner = key[order], owner[order]
+    same = np.nonzero(key[1:] == key[:-1])[0]
+    a, b = owner[same], owner[same + 1]
+    graph = coo_matrix((np.ones(2 * len(a), dtype=np.int8), (np.r_[a, b], np.r_[b, a])), shape=(t, t)).tocsr()
+    return graph.indptr.astype(np.int64), graph.indices.astype(np.int64)

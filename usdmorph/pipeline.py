@@ -10,9 +10,7 @@ from __future__ import annotations
 import logging
 import os
 import tempfile
-import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
@@ -21,7 +19,7 @@ import numpy as np
 from . import channels
 from . import report as reporting
 from ._version import __version__
-from .errors import OutputError, UsdMorphError, quote_path
+from .errors import OutputError, quote_path
 from .files import write_json_atomic
 from .material.keys import TextureSet, texture_set
 from .mesh import triangulate
@@ -32,6 +30,7 @@ from .read.inputs import read_meshes
 from .read.textures import atlas_side, read_colour
 from .runtime import progress
 from .runtime.isolate import DEFAULT_TIMEOUT_S, Child
+from .runtime.schedule import Schedule, Task
 from .udim import tiles_used, udim_layout
 from .write import commit, digest, schema
 from .write.plan import correspondence_attributes, rel, stage_plan
@@ -46,10 +45,10 @@ if TYPE_CHECKING:  # the steps' modules load in a thread while the reader child 
 
 log = logging.getLogger("usdmorph")
 
-#: the steps' modules (numba's kernels, scipy), imported by ``_preload``
+#: the steps' modules (their kernels, scipy), imported by ``_preload``
 STEP_MODULES = ("usdmorph.correspond.match", "usdmorph.material.inputs", "usdmorph.shape.path",
                 "usdmorph.uv.shared_map", "usdmorph.warp.coverage", "usdmorph.warp.gutter", "usdmorph.warp.resample",
-                "usdmorph.warp.seams", "usdmorph.warp.transfer", "usdmorph.warp.half", "usdmorph.write.textures")
+                "usdmorph.warp.seams", "usdmorph.warp.transfer", "usdmorph.write.half", "usdmorph.write.textures")
 
 
 @dataclass
@@ -120,14 +119,17 @@ class Shape:
 
 
 @dataclass(frozen=True)
-class Run:
-    """Where the run keeps its scratch files, its step timings, and the verifier's process
-    (started early, or None when the run is not isolated)."""
+class RunState:
+    """Where the run keeps its scratch files and its step timings, and the schedule that owns
+    what it overlaps (``runtime/schedule.py``): the verifier's process (started early, None when
+    the run is not isolated) and the later kernels' loading (waited for before they are needed)."""
 
     scratch: str
     timer: progress.StepTimer
+    schedule: Schedule
     verifier: Child | None = None
-    preload: threading.Thread | None = None  # the later kernels' loading: joined before they are needed
+    kernels: Task | None = None
+    threads: int = 0  # the kernels' threads on any thread of the run (0: all cores)
 
 
 @dataclass(frozen=True)
@@ -159,16 +161,18 @@ def morph(source: str, target: str, output: str, options: MorphOptions | None = 
     commit.check_output(output, named, o.run.force)
     commit.check_side_outputs(o.run.report, o.run.debug_images)
     schema.register()
-    image_read.configure(o.run.threads)
     created = commit.ensure_parent(output)
     done = False
     try:
-        with commit.OutputLock(output, wait=o.run.wait_lock), tempfile.TemporaryDirectory(prefix="usdmorph-") as scratch:
+        # the libraries' settings, the threads and the children of the run: all undone when it ends
+        with Schedule() as schedule, commit.OutputLock(output, wait=o.run.wait_lock), \
+                tempfile.TemporaryDirectory(prefix="usdmorph-") as scratch:
+            schedule.enter(image_read.configured(o.run.threads))
             # under the lock: what another run wrote meanwhile, and what a killed run left
             commit.check_output(output, named, o.run.force)
             for name in commit.remove_stale_staging(output):
                 log.info("removed %s, left by an interrupted run", name)
-            result = _run(source, target, output, o, scratch)
+            result = _under_lock(source, target, output, o, scratch, schedule)
             done = True
             return result
     finally:
@@ -180,13 +184,14 @@ def morph(source: str, target: str, output: str, options: MorphOptions | None = 
 #: only what the steps leave idle (nice 10 gets about a tenth of a contended core)
 VERIFIER_NICE = 10
 
-#: the kernels the shared map calls, loaded while the reader child works; the others (the
-#: warps', the path's) load in a thread beside the shared map, which leaves a core idle
-EARLY_KERNELS = ("usdmorph.uv.", "usdmorph.raster.", "usdmorph.correspond.", "usdmorph.triangles.")
+#: the kernels the shared map calls (``_kernels`` modules), loaded while the reader child works;
+#: the others (the warps', the path's) load in a thread beside the shared map, which leaves a core idle
+EARLY_KERNELS = ("raster", "triangles", "charts", "geometry")
+LATE_KERNELS = ("sampling", "gutter", "pixels", "seams", "path")
 
 
 def _preload(early: bool) -> None:
-    """``early``: import the steps' modules and load the shared map's numba kernels from its
+    """``early``: import the steps' modules and load the shared map's kernels from numba's
     cache (``EARLY_KERNELS``), while the reader child works; else load the rest. Only a head
     start: whatever fails here is loaded, or fails with its own message, where a step needs it."""
     import importlib
@@ -195,17 +200,11 @@ def _preload(early: bool) -> None:
         if early:
             for name in STEP_MODULES:
                 importlib.import_module(name)
-        from .warp.preload import load_cached_kernels
+        from . import _kernels
 
-        load_cached_kernels(lambda name: name.startswith(EARLY_KERNELS) == early)
+        _kernels.load_cached(EARLY_KERNELS if early else LATE_KERNELS)
     except Exception:  # noqa: BLE001 - see the docstring
         log.debug("preloading the steps' modules failed", exc_info=True)
-
-
-def _preloading(early: bool) -> threading.Thread:
-    thread = threading.Thread(target=_preload, args=(early,), name="usdmorph-preload", daemon=True)
-    thread.start()
-    return thread
 
 
 def _skipped(output: str, run: RunOptions) -> MorphResult:
@@ -216,41 +215,36 @@ def _skipped(output: str, run: RunOptions) -> MorphResult:
     return MorphResult(output=output, textures=[], report=skipped)
 
 
-def _run(source: str, target: str, output: str, o: MorphOptions, scratch: str) -> MorphResult:
+def _under_lock(source: str, target: str, output: str, o: MorphOptions, scratch: str, schedule: Schedule) -> MorphResult:
     """The steps, in order, under the output's lock."""
     timer = progress.StepTimer()
     # the reader is a child process: meanwhile this one loads what the steps after it need
-    preload = _preloading(early=True)
+    preload = schedule.start(_preload, True, name="usdmorph-preload")
     try:
         with timer.step("read_meshes", f"reading {source} and {target}"):
             src, tgt, notes = read_meshes(source, target, o.read, o.run, scratch)
     finally:
         preload.join()
-    from .warp.resample import set_threads
+    from . import _kernels
 
-    set_threads(o.run.threads)  # numba's cap holds for the thread that sets it
+    schedule.enter(_kernels.threads(o.run.threads))  # numba's cap holds for the thread that sets it
     for note in notes:
         log.warning("%s", note)
     commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], o.run.force)
     # the verifier's interpreter and libraries load while this process builds the shared map,
     # on the core that map leaves idle (not while the EXRs are encoded, which need both)
-    verifier = Child("usdmorph.write.verify", nice=VERIFIER_NICE) if o.run.isolate else None
-    preload = _preloading(early=False)
-    try:
-        return _steps(output, o, Run(scratch, timer, verifier, preload), src, tgt)
-    finally:
-        preload.join()
-        if verifier is not None:
-            verifier.close()
+    verifier = schedule.own(Child("usdmorph.write.verify", nice=VERIFIER_NICE)) if o.run.isolate else None
+    kernels = schedule.start(_preload, False, name="usdmorph-preload")
+    return _steps(output, o, RunState(scratch, timer, schedule, verifier, kernels, o.run.threads), src, tgt)
 
 
-def _steps(output: str, o: MorphOptions, run: Run, src: MeshData, tgt: MeshData) -> MorphResult:
+def _steps(output: str, o: MorphOptions, run: RunState, src: MeshData, tgt: MeshData) -> MorphResult:
     """The steps after reading."""
     timer = run.timer
     inputs = correspond(src, tgt, o.match, timer)
-    decoded, shared = decode_beside_shared_map(inputs, o, timer)
-    if run.preload is not None:
-        run.preload.join()
+    decoded, shared = decode_beside_shared_map(inputs, o, timer, run)
+    if run.kernels is not None:
+        run.kernels.join()
     with timer.step("rasterize", f"rasterising the shared map at {shared.grid[0] * shared.size}x"
                     f"{shared.grid[1] * shared.size}"):
         shared = rasterize_shared(inputs, shared, o.shared_uv)
@@ -293,12 +287,14 @@ def correspond(src: MeshData, tgt: MeshData, o: CorrespondenceOptions, timer) ->
     return Inputs(src, wrapped, tris, match)
 
 
-def decode_textures(inputs: Inputs, o: TextureOptions) -> Decoded:
+def decode_textures(inputs: Inputs, o: TextureOptions, between=None) -> Decoded:
     """Both colour textures decoded (UDIM tiles as one mosaic), in one channel layout (colour if
-    either is, alpha if either has it) and the working space, where all filtering happens."""
+    either is, alpha if either has it) and the working space, where all filtering happens.
+    ``between()``, when given, is called after the first (it may raise to stop the second)."""
     tris = inputs.tris
     (src_img, src_grid, src_tile), (tgt_img, tgt_grid, tgt_tile) = (
-        read_colour(mesh.texture, mesh.uv.corners()[tris.corners]) for mesh in (inputs.source, inputs.target))
+        _then(read_colour(mesh.texture, mesh.uv.corners()[tris.corners]), between if k == 0 else None)
+        for k, mesh in enumerate((inputs.source, inputs.target)))
     half = o.half
     if half is None:  # half floats unless an input holds more precision than they keep
         half = image_read.fits_half(src_img) and image_read.fits_half(tgt_img)
@@ -314,36 +310,42 @@ def decode_textures(inputs: Inputs, o: TextureOptions) -> Decoded:
     return Decoded(src_img, tgt_img, grids, (src_tile, tgt_tile), layout, half, opacity)
 
 
-def decode_beside_shared_map(inputs: Inputs, o: MorphOptions, timer) -> tuple[Decoded, Shared]:
-    """The textures decoded in a second thread while the shared map is built (OpenImageIO and
-    numpy's large operations release the GIL; the map needs only the textures' sizes, read from
-    their headers). Where a header cannot be read, decoding goes first, alone, and says why."""
+def _then(value, after):
+    if after is not None:
+        after()
+    return value
+
+
+def decode_beside_shared_map(inputs: Inputs, o: MorphOptions, timer, run: RunState) -> tuple[Decoded, Shared]:
+    """The shared map built on a thread of the run's schedule while this thread decodes the
+    textures (the map's kernels, OpenImageIO and numpy's large operations release the GIL; the
+    map needs only the textures' sizes, read from their headers), so that what a decoder prints
+    on fd 2 is caught where the run was called. A map that fails stops the decoding after the
+    texture it is on; a decode that fails (or Ctrl-C) ends the run once the map's step ends.
+    Where a header cannot be read, decoding goes first, alone, and says why."""
     tiles = _tile_sizes(inputs)
     if tiles is None:
         with timer.step("read_textures", "decoding textures"):
             decoded = decode_textures(inputs, o.textures)
         return decoded, build_shared(inputs, decoded.tiles, o.shared_uv, timer)
 
-    def timed():
-        t0 = time.perf_counter()
-        with image_read.decoding_aside():  # one core for the decoders, the other for the map
-            decoded = decode_textures(inputs, o.textures)
-        return decoded, round(time.perf_counter() - t0, 4)
+    def build():
+        from . import _kernels
+
+        with _kernels.threads(run.threads):  # the cap is per thread
+            return build_shared(inputs, tiles, o.shared_uv, timer)
+
+    def stop_if_the_map_failed():
+        if mapping.done():
+            mapping.result()  # raises its error; a map that is done is taken again below
 
     log.info("decoding textures beside the shared map")
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="usdmorph-decode") as pool:
-        pending = pool.submit(timed)
-        try:
-            shared = build_shared(inputs, tiles, o.shared_uv, timer)
-        except BaseException:
-            pending.cancel()
-            raise
-        try:
-            decoded, seconds = pending.result()
-        except UsdMorphError:  # again in this thread, where what the decoder printed joins the message
-            t0 = time.perf_counter()
-            decoded, seconds = decode_textures(inputs, o.textures), round(time.perf_counter() - t0, 4)
-    timer.times["read_textures"] = seconds
+    mapping = run.schedule.start(build, name="usdmorph-shared-map")
+    t0 = time.perf_counter()
+    with image_read.decoding_aside():  # one core for the decoders, the other for the map
+        decoded = decode_textures(inputs, o.textures, between=stop_if_the_map_failed)
+    timer.times["read_textures"] = round(time.perf_counter() - t0, 4)
+    shared = mapping.result()
     if decoded.tiles != tiles:  # the header and the decoded image disagree (a data window): map again
         shared = build_shared(inputs, decoded.tiles, o.shared_uv, timer)
     return decoded, shared
@@ -487,7 +489,7 @@ def shape_path(inputs: Inputs, o: AnimationOptions, timer) -> Shape:
 
 
 def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, warped: Warped, shape: Shape,
-                 o: MorphOptions, run: Run) -> tuple[TextureSet, str]:
+                 o: MorphOptions, run: RunState) -> tuple[TextureSet, str]:
     """Name the textures, stage them and the stage, verify them in a fresh process, commit in
     one rename. Returns the texture set (with its folder) and the job digest on the stage."""
     from .write.textures import write_textures
@@ -521,7 +523,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
                          samples=0 if plan.encoding == "blendshape" else len(plan.samples()))
             if verifier is not None:
                 check["threads"] = o.run.threads  # a fresh process: OpenEXR's default is one thread
-                verifier.run("verify_staged", check, what="verifying", path=output,
+                verifier.call("verify_staged", check, what="verifying", path=output,
                              timeout=o.run.read_timeout or DEFAULT_TIMEOUT_S)
             else:
                 verify_staged(**check)

@@ -1,8 +1,8 @@
 """Triangle helpers every room uses: signed areas, edge matrices and their 2x2 inverses, the
 one test for a degenerate triangle, orientation counts, and UV islands. Signed areas and the
 degenerate test run tens of times on every triangle of a shared map: for (t, 3, 2) float64
-triangles they are compiled loops (numba; the same bits as the numpy expressions, tested),
-numpy otherwise.
+triangles they are compiled loops (``_kernels/triangles.py``; the same bits as the numpy
+expressions, tested), numpy otherwise.
 
 Triangles are (t, 3, 2) arrays of corner positions (st or pixels); a UV map's triangles also
 come as (t, 3) value indices (``tri_values``), which say which corners share a UV value;
@@ -11,9 +11,9 @@ come as (t, 3) value indices (``tri_values``), which say which corners share a U
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from ._kernels import triangles as _k
 from .model import UVSet
 from .tolerances import DEGENERATE_AREA, FLOAT32_UV_NOISE
 
@@ -22,32 +22,10 @@ def _compiled(tri_st) -> bool:
     return isinstance(tri_st, np.ndarray) and tri_st.dtype == np.float64 and tri_st.ndim == 3 and tri_st.shape[1:] == (3, 2)
 
 
-@numba.njit(cache=True, nogil=True)
-def _signed_areas(t):
-    out = np.empty(t.shape[0])
-    for i in range(t.shape[0]):
-        a0, a1 = t[i, 1, 0] - t[i, 0, 0], t[i, 1, 1] - t[i, 0, 1]
-        b0, b1 = t[i, 2, 0] - t[i, 0, 0], t[i, 2, 1] - t[i, 0, 1]
-        out[i] = 0.5 * (a0 * b1 - a1 * b0)
-    return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _degenerate(t, k_area, k_noise):
-    out = np.empty(t.shape[0], dtype=np.bool_)
-    for i in range(t.shape[0]):
-        a0, a1 = t[i, 1, 0] - t[i, 0, 0], t[i, 1, 1] - t[i, 0, 1]
-        b0, b1 = t[i, 2, 0] - t[i, 0, 0], t[i, 2, 1] - t[i, 0, 1]
-        c0, c1 = b0 - a0, b1 - a1
-        longest2 = max(max(a0 * a0 + a1 * a1, b0 * b0 + b1 * b1), c0 * c0 + c1 * c1)
-        out[i] = abs(a0 * b1 - a1 * b0) <= k_area * longest2 + k_noise * np.sqrt(longest2)
-    return out
-
-
 def signed_areas(tri_st: np.ndarray) -> np.ndarray:
     """(t, 3, 2) -> (t,) signed areas, positive for counter-clockwise corners in st."""
     if _compiled(tri_st):
-        return _signed_areas(np.ascontiguousarray(tri_st))
+        return _k.signed_areas(np.ascontiguousarray(tri_st))
     return _signed_areas_numpy(tri_st)
 
 
@@ -148,7 +126,7 @@ def degenerate_mask(tri_st: np.ndarray) -> np.ndarray:
     ulps (``FLOAT32_UV_NOISE``, at 1.0) times the longest edge: UVs stored as float32 carry that
     much noise, so a smaller area has no reliable sign."""
     if _compiled(tri_st):
-        return _degenerate(np.ascontiguousarray(tri_st), DEGENERATE_AREA, FLOAT32_UV_NOISE)
+        return _k.degenerate(np.ascontiguousarray(tri_st), DEGENERATE_AREA, FLOAT32_UV_NOISE)
     return _degenerate_numpy(tri_st)
 
 
@@ -170,44 +148,9 @@ def weld(uv: UVSet, face_indices: np.ndarray) -> UVSet:
     st = np.ascontiguousarray(uv.values[uv.corner_index], dtype=np.float64)
     points = np.ascontiguousarray(face_indices, dtype=np.int64)
     if len(points) == len(st) and points.min() >= 0 and np.all(np.isfinite(st)):
-        values, corner_index = _weld(points, st)
+        values, corner_index = _k.weld(points, st)
         return UVSet(uv.name, values, corner_index, uv.interpolation)
     return _weld_numpy(uv, st, face_indices)
-
-
-@numba.njit(cache=True, nogil=True)
-def _weld(points, st):
-    """``_weld_numpy``'s answer in linear time: corners counted into their points in file order,
-    each point's few corners sorted by (s, t) (stable), equal neighbours merged."""
-    n = len(points)
-    start = np.zeros(points.max() + 2, dtype=np.int64)
-    for i in range(n):
-        start[points[i] + 1] += 1
-    for p in range(1, len(start)):
-        start[p] += start[p - 1]
-    fill = start[:-1].copy()
-    order = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        order[fill[points[i]]] = i
-        fill[points[i]] += 1
-    for p in range(len(start) - 1):
-        for j in range(start[p] + 1, start[p + 1]):
-            c = order[j]
-            k = j - 1
-            while k >= start[p] and (st[order[k], 0] > st[c, 0] or (st[order[k], 0] == st[c, 0] and st[order[k], 1] > st[c, 1])):
-                order[k + 1] = order[k]
-                k -= 1
-            order[k + 1] = c
-    corner_index = np.empty(n, dtype=np.int64)
-    values = np.empty((n, 2))
-    group = -1
-    for j in range(n):
-        c = order[j]
-        if j == 0 or points[c] != points[order[j - 1]] or st[c, 0] != st[order[j - 1], 0] or st[c, 1] != st[order[j - 1], 1]:
-            group += 1
-            values[group, 0], values[group, 1] = st[c, 0], st[c, 1]
-        corner_index[c] = group
-    return values[: group + 1].copy(), corner_index
 
 
 def _weld_numpy(uv: UVSet, st: np.ndarray, face_indices: np.ndarray) -> UVSet:

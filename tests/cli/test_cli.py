@@ -184,22 +184,38 @@ def test_png_named_exr_is_refused(tmp_path, capsys):
     _assert_one_line_error(err, code, 65, "tgt.exr")
 
 
+def readme_exit_codes(readme: str) -> dict[int, str]:
+    """The README's exit-code table (the one headed ``| code | meaning |``): code -> meaning."""
+    lines = readme.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.replace(" ", "") == "|code|meaning|")
+    table = {}
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        code, meaning = (cell.strip() for cell in line.strip().strip("|").split("|", 1))
+        table[int(code)] = meaning
+    return table
+
+
 def test_exit_codes_are_documented_in_the_readme():
     readme = open(os.path.join(os.path.dirname(__file__), "..", "..", "README.md"), encoding="utf-8").read()
     from usdmorph.errors import ExitCode
 
-    for code in ExitCode:
-        assert f"| {int(code)} " in readme, code
+    table = readme_exit_codes(readme)
+    assert set(table) == {int(code) for code in ExitCode}  # every code, and no code the tool lacks
+    assert all(table.values())
+    # the table reader itself: a row removed is seen
+    assert 75 not in readme_exit_codes(readme.replace("| 75 |", "not a row |"))
 
 
 def test_the_cli_offers_exactly_what_the_library_does():
     from usdmorph import channels
-    from usdmorph.cli import build_parser
+    from usdmorph.options import morph_parser
     from usdmorph.uv.shared_map import METHODS
     from usdmorph.warp.resample import _KERNEL
     from usdmorph.write.image_write import _EXR_CODES
 
-    actions = {a.dest: a for a in build_parser()._actions}
+    actions = {a.dest: a for a in morph_parser()._actions}
     assert set(actions["filter"].choices) == set(_KERNEL)  # the kernels resample has
     assert set(actions["uv_method"].choices) == set(METHODS)
     assert set(actions["compression"].choices) == set(_EXR_CODES)

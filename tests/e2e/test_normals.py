@@ -50,6 +50,24 @@ def normal_map(angle, scale, mirror):
 
 @pytest.mark.parametrize("mirror", [False, True], ids=["turned", "mirrored"])
 def test_warped_normal_maps_shade_like_their_inputs(tmp_path, mirror):
+    p99, worst = _shading_error(tmp_path, mirror)
+    assert p99 < 0.5 and worst < 2.0, (p99, worst)
+
+
+def test_without_the_turn_the_normals_would_be_wrong(tmp_path, monkeypatch):
+    """The reframing is what makes the test above pass: the same morph with every turn the
+    identity (the warped normals left in the input maps' frames) shades tens of degrees off."""
+    import usdmorph.warp.normals as normals
+
+    monkeypatch.setattr(normals, "turns_between", lambda frames_in, _out: np.tile(np.eye(2), (len(frames_in[0]), 1, 1)))
+    monkeypatch.setattr(normals, "tangent_turns", lambda shared, _input: np.tile(np.eye(2), (len(shared), 1, 1)))
+    p99, _worst = _shading_error(tmp_path, False)
+    assert p99 > 20.0, p99
+
+
+def _shading_error(tmp_path, mirror) -> tuple[float, float]:
+    """(p99, max) in degrees over both ends: the shading normal the warped normal maps give
+    against ``world_normal``; the blends between are checked to be unit vectors."""
     points, counts, indices, base = grid_mesh(8, 8)
     maps = ((25.0, 0.65, False), (-110.0, 0.6, mirror))
     folder = tmp_path / "in"
@@ -79,21 +97,22 @@ def test_warped_normal_maps_shade_like_their_inputs(tmp_path, mirror):
     frame = np.einsum("nij,njk->nik", e3, np.linalg.inv(euv))
     frame /= np.linalg.norm(frame, axis=1, keepdims=True)
     want = world_normal(p)
+    angles = []
     for name in (files[0], files[-1]):  # both ends: each input's normals, in the shared frame
         n = bilinear(image_read.read_texture(name, data=True).pixels, at_shared)
         assert np.allclose(np.linalg.norm(n, axis=1), 1.0, atol=2e-3)  # renormalised (half floats)
         got = frame[:, :, 0] * n[:, :1] + frame[:, :, 1] * n[:, 1:2] + np.array([0, 0, 1.0]) * n[:, 2:]
         got /= np.linalg.norm(got, axis=1, keepdims=True)
-        angle = np.degrees(np.arccos(np.clip((got * want).sum(1), -1, 1)))
-        assert np.percentile(angle, 99) < 0.5 and angle.max() < 2.0, (name, np.percentile(angle, 99), angle.max())
+        angles.append(np.degrees(np.arccos(np.clip((got * want).sum(1), -1, 1))))
     # the blends between them are unit vectors too
     mid = image_read.read_texture(files[len(files) // 2], data=True).pixels
     assert np.allclose(np.linalg.norm(bilinear(mid, at_shared), axis=1), 1.0, atol=5e-3)
+    angle = np.concatenate(angles)
+    return float(np.percentile(angle, 99)), float(angle.max())
 
 
-def test_without_the_turn_the_normals_would_be_wrong():
-    """The reframing is what makes the test above pass: the tangent-space normal read through a
-    map turned 135 degrees, not turned back, points elsewhere."""
+def test_the_2d_turn_is_the_maps_rotation_or_reflection():
+    """``tangent_turns`` of a map turned 135 degrees is that turn; of a mirrored map, the mirror."""
     from usdmorph.warp.normals import tangent_turns
 
     tri = np.array([[[0.1, 0.1], [0.5, 0.1], [0.1, 0.5]]])

@@ -30,8 +30,21 @@ def _tree(folder):
     return out
 
 
-def test_the_suite_is_large_enough():
-    assert len(CASES) >= 60, len(CASES)
+def test_the_battery_reaches_every_failure_class_of_the_tool():
+    """Each exit code a user's input can cause (the error tree's classes) is what at least one
+    case of the battery expects."""
+    import inspect
+
+    from usdmorph import errors
+
+    raised = {cls.exit_code for _n, cls in inspect.getmembers(errors, inspect.isclass)
+              if issubclass(cls, errors.UsdMorphError) and cls is not errors.UsdMorphError}
+    expected = {int(c.code) for c in CASES}
+    # memory (33), a full disk (74) and a held lock (75) need a process set up for them: they
+    # are test_robustness.py's (the memory cap, statvfs and OutputLock cases), not the battery's
+    elsewhere = {errors.ExitCode.SOFTWARE, errors.ExitCode.RESOURCES, errors.ExitCode.IO, errors.ExitCode.LOCKED}
+    assert {int(code) for code in raised - elsewhere} <= expected, sorted(raised - elsewhere)
+    assert len({c.id for c in CASES}) == len(CASES)  # one id each
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])

@@ -211,14 +211,45 @@ def test_an_unwritable_report_or_picture_folder_is_refused_before_anything_is_wr
     os.chmod(tmp_path / "ro", 0o555)
     out = tmp_path / "out" / "m.usdc"
     try:
-        code, _o, err = run([*BOX, "-o", out, flag, tmp_path / where], capsys)
-        if os.geteuid() == 0 and where.startswith("ro/"):
-            pytest.skip("root writes into read-only folders")
+        if where.startswith("ro/") and os.geteuid() == 0:
+            code, err = _without_root_powers([*BOX, "-o", out, flag, tmp_path / where])
+        else:
+            code, _o, err = run([*BOX, "-o", out, flag, tmp_path / where], capsys)
     finally:
         os.chmod(tmp_path / "ro", 0o755)
     assert code == 73, err
     assert err.count("usdmorph: error:") == 1 and where.split("/")[0] in err
     assert not (tmp_path / "out").exists()
+
+
+def _without_root_powers(args) -> tuple[int, str]:
+    """(exit code, stderr) of the command run as root without the capabilities that let root
+    write into a folder whose mode says no (CI runs as root): a read-only folder is then one."""
+    import shutil
+
+    setpriv = shutil.which("setpriv")
+    if setpriv is None:
+        pytest.skip("running as root and util-linux's setpriv is not here to drop CAP_DAC_OVERRIDE")
+    done = subprocess.run([setpriv, "--bounding-set=-dac_override,-dac_read_search", "--", sys.executable, "-m", "usdmorph",
+                           *map(str, args), "--no-progress"], capture_output=True, text=True, timeout=600)
+    return done.returncode, done.stderr
+
+
+def test_dropping_root_powers_makes_a_read_only_folder_read_only(tmp_path):
+    """The helper above does what the test needs: without it, root writes into ``ro/``."""
+    if os.geteuid() != 0:
+        pytest.skip("only root can write into a read-only folder")
+    import shutil
+
+    if shutil.which("setpriv") is None:
+        pytest.skip("no setpriv")
+    (tmp_path / "ro").mkdir(mode=0o555)
+    try:
+        done = subprocess.run(["setpriv", "--bounding-set=-dac_override,-dac_read_search", "--", "touch",
+                               str(tmp_path / "ro" / "x")], capture_output=True)
+        assert done.returncode != 0 and not (tmp_path / "ro" / "x").exists()
+    finally:
+        os.chmod(tmp_path / "ro", 0o755)
 
 
 def test_the_readers_budget_follows_the_size_of_the_layers(tmp_path):

@@ -331,14 +331,17 @@ def test_decoding_aside_uses_one_thread_and_gives_the_rest_back():
     import OpenEXR
     import OpenImageIO as oiio
 
-    image_read.configure(3)
-    try:
+    found = (oiio.get_int_attribute("threads"), oiio.get_int_attribute("exr_threads"), OpenEXR.global_thread_count(),
+             oiio.get_int_attribute("limits:imagesize_MB"))
+    with image_read.configured(3):
+        assert oiio.get_int_attribute("limits:imagesize_MB") == image_read.MAX_IMAGE_MB
         with image_read.decoding_aside():
             assert (oiio.get_int_attribute("threads"), oiio.get_int_attribute("exr_threads"),
                     OpenEXR.global_thread_count()) == (1, 1, 1)
         assert (oiio.get_int_attribute("threads"), OpenEXR.global_thread_count()) == (3, 3)
-    finally:
-        image_read.configure(0)
+    # and the process's own settings once the run is over
+    assert (oiio.get_int_attribute("threads"), oiio.get_int_attribute("exr_threads"), OpenEXR.global_thread_count(),
+            oiio.get_int_attribute("limits:imagesize_MB")) == found
 
 
 def _fd2(capfd):
@@ -381,9 +384,9 @@ def test_a_line_logged_while_another_thread_catches_stderr_is_held_not_swallowed
     assert "libpng" not in err and decode.printed == ["libpng error: a library's own line"]
 
 
-def test_without_the_guard_only_the_main_thread_catches_stderr(monkeypatch):
-    # a library caller's own handlers are not usdmorph's to hold: decodes off the main thread
-    # then leave fd 2 alone
+def test_without_the_guard_fd2_is_left_alone_on_every_thread(monkeypatch):
+    # a library caller's fd 2 is not usdmorph's to point away (issue 23): only while the command
+    # line owns it (console.guard) does a decode catch what libpng prints there
     import threading
 
     from usdmorph.runtime import console
@@ -399,8 +402,10 @@ def test_without_the_guard_only_the_main_thread_catches_stderr(monkeypatch):
     worker = threading.Thread(target=decode)
     worker.start()
     worker.join()
-    assert (seen[0].st_dev, seen[0].st_ino) == (before.st_dev, before.st_ino)
-    with image_read._library_stderr():  # the main thread still catches what libpng prints
+    decode()  # and on the main thread
+    assert [(f.st_dev, f.st_ino) for f in seen] == [(before.st_dev, before.st_ino)] * 2
+    monkeypatch.setitem(console._state, "guarded", True)
+    with image_read._library_stderr():  # the command line's run catches it
         assert (os.fstat(2).st_dev, os.fstat(2).st_ino) != (before.st_dev, before.st_ino)
 
 

@@ -20,18 +20,19 @@ ROOT = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.absp
 
 #: layer of each top-level module or package (a higher number may import a lower one)
 LAYERS = {
-    "_version": 0, "errors": 0, "tolerances": 0, "files": 0,
+    "_version": 0, "errors": 0, "tolerances": 0, "files": 0, "_kernels": 0,
     "model": 1, "triangles": 1, "udim": 1, "channels": 1, "mesh": 2, "raster": 2, "report": 2,
     "runtime": 3, "options": 4,
     "read": 5, "correspond": 6, "uv": 7, "warp": 8, "material": 9, "shape": 10, "write": 11, "preview": 12,
-    "pipeline": 13, "farm": 13, "batch": 14, "manifest": 14, "__init__": 14, "cli": 15, "__main__": 16,
+    "pipeline": 13, "farm": 13, "__init__": 14, "cli": 15, "__main__": 16,
 }
 #: third-party libraries and the only places that may import them
 ROOMS = {
     "pxr": ("read/usd_", "write/usd_", "write/schema.py", "preview/usd_scene.py"),
     "OpenImageIO": ("read/image_", "write/image_"),
     "OpenEXR": ("read/image_", "write/image_"),
-    "numba": ("raster.py", "triangles.py", "uv/arap.py", "uv/injectivity.py", "warp/", "shape/path.py"),
+    # the compiled kernels' room: the only place that compiles, and the only importer of numba
+    "numba": ("_kernels/_jit.py",),
     "xatlas": ("uv/packing.py",),
     "igl": ("correspond/surface.py", "uv/untangle.py"),
     "mitsuba": ("preview/render.py",),
@@ -267,3 +268,95 @@ def test_the_pipeline_is_short_named_steps():
                 if lines > 60 or params > 8:
                     long.append(f"{rel} {node.name}: {lines} lines, {params} parameters")
     assert long == []
+
+
+#: the decorators that make a compiled loop (``_kernels/_jit.py``)
+KERNEL_DECORATORS = {"kernel", "inline", "parallel"}
+
+
+def kernel_room_faults(mods: dict[str, str]) -> list[str]:
+    """Compiled loops outside ``_kernels/``, kernels without a docstring, and imports of the room
+    from anything but itself and ``tolerances`` (it must swap whole, issue 24)."""
+    out = []
+    for rel, src in mods.items():
+        inside = rel.startswith("_kernels/")
+        for node in ast.walk(ast.parse(src)):
+            if isinstance(node, ast.FunctionDef):
+                names = {d.id if isinstance(d, ast.Name) else getattr(d, "attr", "") for d in node.decorator_list}
+                if names & KERNEL_DECORATORS:
+                    if not inside:
+                        out.append(f"{rel}: kernel {node.name} outside _kernels/")
+                    elif not ast.get_docstring(node):
+                        out.append(f"{rel}: kernel {node.name} has no docstring")
+        if inside:
+            for name, line in imports(rel, src):
+                top = name.split(".")[0]
+                if top in mods_tops(mods) and top not in ("_kernels", "tolerances"):
+                    out.append(f"{rel}:{line} imports {name}")
+    return out
+
+
+def mods_tops(mods: dict[str, str]) -> set[str]:
+    return {r.split("/")[0].removesuffix(".py") for r in mods}
+
+
+def test_every_compiled_loop_lives_in_the_kernel_room():
+    assert kernel_room_faults(modules()) == []
+    planted = dict(modules())
+    planted["warp/blend.py"] += "\n\n@parallel\ndef loose(a):\n    pass\n"
+    planted["_kernels/pixels.py"] += "\n\n@kernel\ndef silent(a):\n    pass\n\nfrom ..mesh import triangulate\n"
+    faults = kernel_room_faults(planted)
+    assert any("loose outside" in f for f in faults) and any("silent has no docstring" in f for f in faults)
+    assert any("imports mesh" in f for f in faults)
+
+
+#: what may start a thread or a child process: the run's one schedule, the child processes'
+#: own module, the reader (its child is handed to the run), the batch's pool of rows
+STARTERS = {"threading.Thread": ("runtime/schedule.py",), "Thread": ("runtime/schedule.py",),
+            "Child": ("runtime/isolate.py", "read/inputs.py", "pipeline.py"),
+            "Popen": ("runtime/isolate.py", "farm/rows.py")}
+
+
+def unscheduled_starts(mods: dict[str, str]) -> list[str]:
+    """Threads and children started outside the one scheduler (``runtime/schedule.py``); a
+    ``ThreadPoolExecutor`` is allowed only as a ``with`` block (joined where it is made) or in
+    the batch (its rows)."""
+    out = []
+    for rel, src in mods.items():
+        tree = ast.parse(src)
+        scoped = {id(item.context_expr) for node in ast.walk(tree) if isinstance(node, ast.With) for item in node.items}
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.Call):
+                continue
+            f = node.func
+            name = f.id if isinstance(f, ast.Name) else (f"{f.value.id}.{f.attr}" if isinstance(f, ast.Attribute)
+                                                          and isinstance(f.value, ast.Name) else getattr(f, "attr", ""))
+            short = name.split(".")[-1]
+            if short == "ThreadPoolExecutor" and id(node) not in scoped and not rel.startswith("farm/"):
+                out.append(f"{rel}:{node.lineno} a ThreadPoolExecutor outside a with block")
+            for starter, allowed in STARTERS.items():
+                if name == starter and not rel.startswith(allowed):
+                    out.append(f"{rel}:{node.lineno} starts {starter}")
+    return out
+
+
+def test_one_scheduler_starts_the_runs_threads_and_children():
+    assert unscheduled_starts(modules()) == []
+    planted = dict(modules())
+    planted["uv/shared_map.py"] += "\nimport threading\nthreading.Thread(target=print).start()\n"
+    planted["warp/resample.py"] += "\nfrom concurrent.futures import ThreadPoolExecutor\npool = ThreadPoolExecutor(2)\n"
+    faults = unscheduled_starts(planted)
+    assert any(f.startswith("uv/shared_map.py") and "threading.Thread" in f for f in faults)
+    assert any(f.startswith("warp/resample.py") and "outside a with" in f for f in faults)
+
+
+def test_every_package_is_installed():
+    """``pip install .`` installs the packages pyproject.toml lists by name: a new room left out
+    of the list works in a checkout and is missing from the wheel."""
+    import tomllib
+
+    with open(os.path.join(os.path.dirname(ROOT), "pyproject.toml"), "rb") as f:
+        listed = set(tomllib.load(f)["tool"]["setuptools"]["packages"])
+    found = {"usdmorph" + ("." + os.path.relpath(folder, ROOT).replace(os.sep, ".") if folder != ROOT else "")
+             for folder, _dirs, files in os.walk(ROOT) if "__init__.py" in files}
+    assert found <= listed, found - listed

@@ -156,7 +156,7 @@ def test_the_compiled_half_conversion_gives_numpys_bits():
     """Every float32 bit pattern was compared by hand (0 of 2^32 differ, NaNs aside); here the
     edges (zeros, subnormals and their ties, the least normal, rounding ties, 65504 / 65520,
     infinities) and a random sample of every exponent."""
-    from usdmorph.warp.half import to_half_planes
+    from usdmorph.write.half import to_half_planes
 
     edges = np.array([0.0, -0.0, 2.0**-25, 2.0**-25 * 1.0000001, 3 * 2.0**-25, 2.0**-24, 1.5 * 2.0**-24, 2.5 * 2.0**-24,
                       2.0**-14 * (1 - 2.0**-11), 2.0**-14, 1.0, 1.0 + 2.0**-11, 1.0 + 3 * 2.0**-11, 2048.0 + 1.0,
@@ -182,7 +182,7 @@ def test_clamped_half_conversion_and_the_fused_blend_are_clip_then_convert():
     clamp, now in the conversion); a fallback key's blend goes to half in the same pass
     (``blend_to_half_planes``) and gives the bits of cross_fade then clip then convert."""
     from usdmorph.warp.blend import cross_fade
-    from usdmorph.warp.half import blend_to_half_planes, to_half_planes
+    from usdmorph.write.half import blend_to_half_planes, to_half_planes
 
     rng = np.random.default_rng(5)
     edges = np.array([65504.0, 65504.004, 65519.99, 65520.0, 70000.0, 1e30, np.inf, 2.0**-25, 0.0], np.float32)

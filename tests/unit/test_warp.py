@@ -263,14 +263,14 @@ def test_gutter_offsets_reach_an_exactly_nearest_known_texel():
     Euclidean distance scipy's distance transform gives."""
     from scipy import ndimage
 
-    from usdmorph.warp.gutter import _nearest_known
+    from usdmorph.warp.gutter import nearest_known
 
     rng = np.random.default_rng(0)
     for _ in range(25):
         h, w = rng.integers(1, 70, 2)
         known = rng.random((h, w)) < rng.choice([0.005, 0.05, 0.5])
         known[rng.integers(h), rng.integers(w)] = True
-        off = _nearest_known(known)
+        off = nearest_known(known)
         ys, xs = np.mgrid[:h, :w]
         assert known[ys + off[..., 0], xs + off[..., 1]].all()
         np.testing.assert_allclose(np.hypot(off[..., 0], off[..., 1]), ndimage.distance_transform_edt(~known))
@@ -288,21 +288,23 @@ def test_cross_fade_is_the_linear_blend():
 
 
 def test_the_preload_loads_cached_kernels_without_compiling_them(tmp_path):
-    """pipeline._preload's head start: a kernel's machine code comes from numba's cache (a hit,
-    no compile) before its first call."""
+    """pipeline's head start: once the room's kernels are loaded from the cache a first run
+    filled, their first call compiles nothing (numba's event API records every compile)."""
     import subprocess
     import sys
 
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
-    first = ("import numpy as np; from usdmorph.shape.path import _walk_branches as f; "
-             "f(np.arange(2), np.array([-9999, 0]), np.ones((2, 3)), np.ones((2, 3)), np.zeros((2, 3)))")
-    subprocess.run([sys.executable, "-c", first], check=True, env=env)
-    # the shared map's kernels first (pipeline.EARLY_KERNELS), the others, this one, later
-    second = ("from usdmorph.shape.path import _walk_branches as f; assert not f.overloads; "
-              "from usdmorph.pipeline import EARLY_KERNELS as E; from usdmorph.warp.preload import load_cached_kernels; "
-              "load_cached_kernels(lambda n: n.startswith(E)); assert not f.overloads; "
-              "load_cached_kernels(lambda n: not n.startswith(E)); "
-              "print(len(f.overloads), sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))")
-    out = subprocess.run([sys.executable, "-c", second], check=True, env=env, capture_output=True, text=True).stdout
-    overloads, hits, misses = (int(v) for v in out.split())
-    assert overloads == 1 and hits == 1 and misses == 0
+    call = ("import numpy as np; from usdmorph._kernels.path import walk_branches as f; "
+            "f(np.arange(2), np.array([-1, 0]), np.ones((2, 3)), np.ones((2, 3)), np.zeros((2, 3)))")
+    subprocess.run([sys.executable, "-c", call], check=True, env=env)  # fills the cache
+    script = ("from numba.core import event; from usdmorph import _kernels; from usdmorph.pipeline import EARLY_KERNELS, LATE_KERNELS; "
+              "_kernels.load_cached(EARLY_KERNELS + LATE_KERNELS)\n"
+              "with event.install_recorder('numba:compile') as rec:\n"
+              f"    {call}\n"
+              "print(len(rec.buffer))")
+    compiles = subprocess.run([sys.executable, "-c", script], check=True, env=env, capture_output=True, text=True).stdout
+    assert int(compiles) == 0
+    # and the recorder sees a compile where the cache has nothing (the check can fail)
+    cold = script.replace("_kernels.load_cached(EARLY_KERNELS + LATE_KERNELS)", "pass")
+    env_cold = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "empty")}
+    assert int(subprocess.run([sys.executable, "-c", cold], check=True, env=env_cold, capture_output=True, text=True).stdout) > 0

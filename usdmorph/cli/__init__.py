@@ -9,6 +9,7 @@ SHEET.png`` (``preview/render.py``). Each verb module has ``parser()`` (rendered
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
 import logging
@@ -20,7 +21,7 @@ import traceback
 from ..errors import ExitCode, UsdMorphError, safe_text
 from ..runtime.lifecycle import Terminated, die_with_parent, main_thread, on_sigterm
 from . import batch, morph, preview
-from .common import setup_logging
+from .common import logging_for
 
 VERBS = {"morph": morph, "batch": batch, "preview": preview}
 #: what an interrupted verb leaves
@@ -37,17 +38,24 @@ def main(argv: list[str] | None = None) -> int:
         args = VERBS[verb].parser().parse_args(argv)
     except SystemExit as exc:  # argparse printed its message
         return int(ExitCode.OK if exc.code in (0, None) else ExitCode.USAGE)
-    try:
-        logger = setup_logging(args)
-    except SystemExit as exc:
-        print(exc, file=sys.stderr)
-        return int(ExitCode.USAGE)
+    with contextlib.ExitStack() as scope:
+        try:
+            logger = scope.enter_context(logging_for(args))
+        except SystemExit as exc:
+            print(exc, file=sys.stderr)
+            return int(ExitCode.USAGE)
+        return _run_verb(verb, args, logger, scope)
+
+
+def _run_verb(verb: str, args, logger: logging.Logger, scope: contextlib.ExitStack) -> int:
+    """The verb's run, its signals and its errors; ``scope`` closes what the run opened (the
+    logging, an early reader child) when ``main()`` returns, whichever way."""
     # the libraries' extension modules load before SIGTERM becomes an exception: one raised
     # inside an extension's initialisation turns into a SystemError, which the USD library's
     # own import code can swallow (the run then went on, deaf to the signal). Until the
     # handler is set, SIGTERM ends the process outright, before anything is written.
     if hasattr(VERBS[verb], "early"):
-        VERBS[verb].early(args)
+        scope.callback(VERBS[verb].early(args))
     for name in getattr(VERBS[verb], "IMPORTS_FIRST", ()):
         importlib.import_module(name)
     previous = signal.signal(signal.SIGTERM, on_sigterm) if main_thread() else None
@@ -102,11 +110,6 @@ def _terminated_inside(exc: BaseException) -> bool:
             return True
         exc, seen = exc.__cause__ or exc.__context__, seen + 1
     return False
-
-
-def build_parser():
-    """The morph command's parser (kept for 0.4 scripts; ``usdmorph.options.morph_parser``)."""
-    return morph.parser()
 
 
 def entry() -> None:

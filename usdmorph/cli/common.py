@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import sys
 
@@ -32,3 +33,21 @@ def setup_logging(args: argparse.Namespace) -> logging.Logger:
     logger.propagate = False
     console.guard(logger)  # a decoder catching libpng's lines in another thread holds ours meanwhile
     return logger
+
+
+@contextlib.contextmanager
+def logging_for(args: argparse.Namespace):
+    """``setup_logging`` for as long as a ``main()`` runs, then the "usdmorph" logger as it was
+    (its handlers, level and propagation; ours flushed and closed) and fd 2 no longer guarded, so
+    a process that calls ``main()`` (a test, a TD's session) gets its logging back."""
+    logger = logging.getLogger("usdmorph")
+    saved = (list(logger.handlers), logger.level, logger.propagate)
+    try:
+        yield setup_logging(args)
+    finally:
+        ours = [h for h in logger.handlers if h not in saved[0]]
+        console.unguard(logger)
+        for handler in ours:
+            handler.flush()
+            handler.close()
+        logger.handlers[:], logger.level, logger.propagate = saved[0], saved[1], saved[2]

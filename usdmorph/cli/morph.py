@@ -13,14 +13,16 @@ from ..options import MorphOptions, from_namespace, morph_parser
 IMPORTS_FIRST = ("usdmorph.pipeline",)
 
 
-def early(args: argparse.Namespace) -> None:
+def early(args: argparse.Namespace):
     """Before the imports (``cli.main``): start the reader's child, so its interpreter and USD
     load while this process imports the pipeline and takes the output's lock. Not for
-    --skip-unchanged, which may need no reading at all."""
-    if not getattr(args, "skip_unchanged", False):
-        from ..read.inputs import start_reader
+    --skip-unchanged, which may need no reading at all. Returns what ends it when ``main()``
+    returns and no read took it (the run was refused, skipped or stopped first)."""
+    from ..read.inputs import drop_reader, start_reader
 
+    if not getattr(args, "skip_unchanged", False):
         start_reader()
+    return drop_reader
 
 
 def parser() -> argparse.ArgumentParser:
@@ -30,15 +32,11 @@ def parser() -> argparse.ArgumentParser:
 def run(args: argparse.Namespace, logger: logging.Logger) -> tuple[int, dict]:
     """(exit code, the report, which --json prints)."""
     from ..pipeline import morph
-    from ..read.inputs import drop_reader
     from ..runtime import progress
 
-    try:
-        options = from_namespace(MorphOptions, args)  # a usage error is exit 64 before anything runs
-        with progress.steps(enabled=not args.no_progress):
-            result = morph(args.source, args.target, args.output, options)
-    finally:
-        drop_reader()  # one started by early() that no read took
+    options = from_namespace(MorphOptions, args)  # a usage error is exit 64 before anything runs
+    with progress.steps(enabled=not args.no_progress):
+        result = morph(args.source, args.target, args.output, options)
     if result.report.get("skipped"):
         logger.info("%s is up to date: nothing to do", result.output)
     else:

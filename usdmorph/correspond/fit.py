@@ -21,6 +21,7 @@ from scipy.interpolate import RBFInterpolator
 from scipy.sparse.linalg import splu
 from scipy.spatial import cKDTree
 
+from ..mesh import by_corner, triangle_edges
 from ..tolerances import TINY
 from .surface import Surface
 
@@ -83,8 +84,7 @@ def proxy(points: np.ndarray, normals: np.ndarray, tris: np.ndarray, count: int)
     nodes = np.stack([np.bincount(labels, points[:, k], count) for k in range(3)], axis=1) / size[:, None]
     nn = np.stack([np.bincount(labels, normals[:, k], count) for k in range(3)], axis=1)
     nn /= np.maximum(np.linalg.norm(nn, axis=1), TINY)[:, None]
-    e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
-    le = labels[e]
+    le = labels[by_corner(triangle_edges(tris))]
     le = le[le[:, 0] != le[:, 1]]
     le = np.unique(np.sort(le, axis=1), axis=0)
     return labels, nodes, nn, le, cell

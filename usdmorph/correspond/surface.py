@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..mesh import by_corner, triangle_edges
 from ..tolerances import SINGULAR_GRAM, TINY
 
 
@@ -58,7 +59,7 @@ class Surface:
         """(t, 3) bool: the edge of each triangle opposite corner k is on the boundary (one
         triangle has it: an open mesh's rim)."""
         if self._rim is None:
-            e = np.sort(np.concatenate([self.tris[:, [1, 2]], self.tris[:, [2, 0]], self.tris[:, [0, 1]]]), axis=1)
+            e = np.sort(by_corner(triangle_edges(self.tris)[:, [1, 2, 0]]), axis=1)  # opposite corners 0, 1, 2
             _u, inv, counts = np.unique(e, axis=0, return_inverse=True, return_counts=True)
             self._rim = (counts[inv.ravel()] == 1).reshape(3, -1).T.copy()
         return self._rim

@@ -23,19 +23,25 @@ def run_local(rows: list[Row], workers: int, force: bool, retries: int, threads:
     """``workers`` rows at a time on this machine."""
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
-    results = []
     pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="usdmorph-row")
     try:
         futures = [pool.submit(run_row, row, force, retries, threads, log_dir) for row in rows]
-        for future in as_completed(futures):
-            results.append(future.result())
-            if done:
-                done(results[-1])
+        results = _collect(as_completed(futures), done)
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
         stop_children()
         raise
     pool.shutdown(wait=True)
+    return results
+
+
+def _collect(finished, done) -> list[RowResult]:
+    """The rows' results as their futures finish (``done`` told of each), in row order."""
+    results = []
+    for future in finished:
+        results.append(future.result())
+        if done:
+            done(results[-1])
     return sorted(results, key=lambda r: r.row)
 
 
@@ -47,16 +53,11 @@ def run_dask(rows: list[Row], client, force: bool, retries: int, threads: int, d
 
     futures = [client.submit(run_row, row, force, retries, threads, log_dir,
                              key=f"usdmorph-row-{row.number}-{os.getpid()}-{time.time_ns()}", pure=False) for row in rows]
-    results = []
     try:
-        for future in as_completed(futures):
-            results.append(future.result())
-            if done:
-                done(results[-1])
+        return _collect(as_completed(futures), done)
     except BaseException:
         client.cancel(futures)
         raise
-    return sorted(results, key=lambda r: r.row)
 
 
 def open_cluster(scheduler: str | None, local_cluster: int | None):

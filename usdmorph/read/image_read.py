@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
+import threading
 
 import numpy as np
 import OpenEXR
@@ -46,35 +47,64 @@ _FORMAT_BY_EXTENSION = {
 }
 
 
-def configure(threads: int = 0) -> None:
-    """Set OpenImageIO's global limits explicitly instead of trusting host-dependent defaults."""
-    oiio.attribute("try_all_readers", 0)
-    oiio.attribute("limits:imagesize_MB", MAX_IMAGE_MB)
-    oiio.attribute("limits:resolution", MAX_RESOLUTION)
-    oiio.attribute("limits:channels", MAX_CHANNELS)
-    _set_threads(int(threads) if threads else (os.cpu_count() or 1))
+#: OpenImageIO's global attributes a run sets (``configured``), with their types
+_OIIO_LIMITS = {"try_all_readers": 0, "limits:imagesize_MB": MAX_IMAGE_MB, "limits:resolution": MAX_RESOLUTION,
+                "limits:channels": MAX_CHANNELS}
+
+_settings_lock = threading.Lock()
+_scopes: list = []  # the open scopes' settings, innermost last (``_scope``)
+_found: dict = {}  # the libraries' settings before the outermost scope
 
 
-def _set_threads(n: int) -> None:
-    _threads[0] = n
-    oiio.attribute("threads", n)
-    oiio.attribute("exr_threads", n)
-    OpenEXR.set_global_thread_count(n)  # its default is 0: compression on the calling thread
+def _library_settings() -> dict:
+    out = {name: oiio.get_int_attribute(name) for name in (*_OIIO_LIMITS, "threads", "exr_threads")}
+    out["openexr_threads"] = OpenEXR.global_thread_count()
+    return out
 
 
-_threads = [0]  # what configure() set
+def _apply(settings: dict) -> None:
+    for name, value in settings.items():
+        if name == "openexr_threads":
+            OpenEXR.set_global_thread_count(int(value))  # its default is 0: compression on the calling thread
+        else:
+            oiio.attribute(name, int(value))
 
 
 @contextlib.contextmanager
-def decoding_aside(threads: int = 1):
-    """Decoders on at most ``threads`` threads meanwhile (a decode in a thread beside work that
-    needs a core of its own), then back to what ``configure`` set."""
-    configured = _threads[0] or (os.cpu_count() or 1)
-    _set_threads(min(threads, configured))
+def _scope(settings: dict):
+    """OpenImageIO's and OpenEXR's process-wide ``settings`` meanwhile, then what they were.
+    Scopes nest and may be open in several threads at once (two morphs): the innermost open
+    scope's settings hold, and when the last one closes, the libraries' own settings as found."""
+    token = dict(settings)
+    with _settings_lock:
+        if not _scopes:
+            _found.clear()
+            _found.update(_library_settings())
+        _scopes.append(token)
+        _apply(token)
     try:
         yield
     finally:
-        _set_threads(configured)
+        with _settings_lock:
+            _scopes.remove(token)
+            _apply(_scopes[-1] if _scopes else _found)
+
+
+def configured(threads: int = 0):
+    """A run's settings meanwhile (then the process's own again): OpenImageIO's global limits set
+    explicitly instead of trusting host-dependent defaults, and its, its EXR reader's and
+    OpenEXR's thread counts ``threads`` (0: the core count)."""
+    n = int(threads) if threads else (os.cpu_count() or 1)
+    return _scope({**_OIIO_LIMITS, "threads": n, "exr_threads": n, "openexr_threads": n})
+
+
+def decoding_aside(threads: int = 1):
+    """Decoders on at most ``threads`` threads meanwhile (a decode beside work that needs a core
+    of its own), then back to the enclosing ``configured`` run's count."""
+    with _settings_lock:
+        current = dict(_scopes[-1]) if _scopes else {}
+    n = min(threads, int(current.get("threads") or (os.cpu_count() or 1)))
+    return _scope({**current, "threads": n, "exr_threads": n, "openexr_threads": n})
 
 
 def _oiio_error(inp=None) -> str:
@@ -123,10 +153,9 @@ def _select_channels(names: tuple[str, ...], where: str, data: bool = False) -> 
 @contextlib.contextmanager
 def _library_stderr():
     """Catch what C libraries print on fd 2 while decoding (libpng writes 'libpng error: ...'
-    there itself); yields a list that receives the lines. fd 2 is the whole process's: usdmorph's
-    own lines wait meanwhile (``runtime/console``); in a library caller's process only the main
-    thread catches (a decode in another thread that fails is decoded again in the main thread
-    for its message, ``pipeline.decode_beside_shared_map``)."""
+    there itself); yields a list that receives the lines. fd 2 is the whole process's: it is
+    caught only while the command line owns it, and usdmorph's own lines wait meanwhile
+    (``runtime/console``); a library caller's fd 2 is left alone."""
     lines: list[str] = []
     if not console.may_catch():
         yield lines

@@ -71,7 +71,7 @@ def _read_isolated(kwargs: dict, timeout: float, memory_mb: int | None, ahead: C
     which = source if same else f"{source}' and '{target}"
     try:
         with ahead or Child(READER[0]) as child:
-            return child.run(READER[1], kwargs, what="reading", path=which, timeout=timeout, memory_mb=memory_mb)
+            return child.call(READER[1], kwargs, what="reading", path=which, timeout=timeout, memory_mb=memory_mb)
     except UsdMorphError as exc:
         if same or not getattr(exc, "child_failure", False):
             raise

@@ -2,13 +2,13 @@
 print there themselves (libpng's 'libpng error: ...', which ``read/image_read`` catches by
 pointing fd 2 at a file while it decodes).
 
-A decode in a second thread (beside the shared map) must neither swallow what the main thread
-says meanwhile nor let the library's lines through. Once the command line has called
-``guard``, usdmorph's log handlers and its progress bar write only while no decoder is catching
-fd 2; a line said meanwhile is held and written, in order, when the decoder lets go. A library
-caller's own handlers are not usdmorph's to wrap: without ``guard``, only the main thread
-catches fd 2 (a decode in another thread then lets a library's line through, and swallows
-nothing)."""
+fd 2 is the process's: only the command line, which owns it, points it away (``guard`` until
+``unguard``, as long as its ``main()`` runs). While the run's caller decodes with fd 2 caught, the
+shared map is built in a second thread, which must not be swallowed: usdmorph's log handlers
+and its progress bar write only while no decoder is catching fd 2; a line said meanwhile is held
+and written, in order, when the decoder lets go. A library caller's fd 2 and handlers are not
+usdmorph's to touch: without ``guard`` nothing is caught (a library's own line then reaches the
+caller's stderr, and the error still carries OpenImageIO's message)."""
 
 from __future__ import annotations
 
@@ -41,9 +41,19 @@ def guard(logger: logging.Logger) -> None:
     _state["guarded"] = True
 
 
+def unguard(logger: logging.Logger) -> None:
+    """Undo ``guard``: ``logger``'s handlers write as they did, and fd 2 is no longer caught."""
+    for handler in logger.handlers:
+        if getattr(handler, "_usdmorph_guarded", False):
+            del handler.emit  # the class's own again
+            del handler._usdmorph_guarded
+    _state["guarded"] = False
+
+
 def may_catch() -> bool:
-    """Whether this thread may point fd 2 away to catch a library's lines."""
-    return _state["guarded"] or threading.current_thread() is threading.main_thread()
+    """Whether fd 2 may be pointed away to catch a library's lines: only while the command line
+    owns it (``guard``)."""
+    return _state["guarded"]
 
 
 @contextlib.contextmanager

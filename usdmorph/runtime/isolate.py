@@ -178,7 +178,7 @@ def run_isolated(module: str, func: str, kwargs: dict, *, what: str, path: str,
     naming the file; the child's own ``UsdMorphError`` is raised as it is.
     """
     with Child(module) as child:
-        return child.run(func, kwargs, what=what, path=path, timeout=timeout, memory_mb=memory_mb)
+        return child.call(func, kwargs, what=what, path=path, timeout=timeout, memory_mb=memory_mb)
 
 
 class Child:
@@ -211,7 +211,7 @@ class Child:
             with contextlib.suppress(Exception):
                 self.proc.communicate()
 
-    def run(self, func: str, kwargs: dict, *, what: str, path: str, timeout: float = DEFAULT_TIMEOUT_S,
+    def call(self, func: str, kwargs: dict, *, what: str, path: str, timeout: float = DEFAULT_TIMEOUT_S,
             memory_mb: int | None = None):
         """``self.module.func(**kwargs)`` in the child (see ``run_isolated``)."""
         memory_mb = default_memory_mb() if memory_mb is None else memory_mb

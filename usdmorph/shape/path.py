@@ -18,16 +18,19 @@ each face's deformation instead of its corners:
    edges weighted by its area; the matrix is the same at every frame: factored once), the
    centroid on the linear path, the ends exactly the source's and the target's points.
 
-numpy and scipy only; points (n, 3) float64, triangles (t, 3) point indices.
+numpy, scipy and the compiled loops of ``_kernels/path.py``; points (n, 3) float64, triangles
+(t, 3) point indices.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from .._kernels import charts as _kc
+from .._kernels import path as _k
+from ..mesh import is_closed, triangle_adjacency, triangle_edges
 from ..tolerances import ZERO_LENGTH
 
 
@@ -51,57 +54,18 @@ def face_frames(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
     return np.stack([e1, e2, n], axis=2)
 
 
-def face_adjacency(tris: np.ndarray):
-    """The triangles' dual graph as a symmetric sparse matrix: (i, j) when they share an edge."""
-    from scipy.sparse import coo_matrix
-
-    e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
-    key = np.minimum(e[:, 0], e[:, 1]) * (int(tris.max(initial=0)) + 1) + np.maximum(e[:, 0], e[:, 1])
-    face = np.tile(np.arange(len(tris)), 3)
-    order = np.argsort(key, kind="stable")
-    key, face = key[order], face[order]
-    same = np.nonzero(key[1:] == key[:-1])[0]
-    a, b = face[same], face[same + 1]
-    n = len(tris)
-    return coo_matrix((np.ones(2 * len(a)), (np.r_[a, b], np.r_[b, a])), shape=(n, n)).tocsr()
-
-
 def _consistent_branches(rotvec: np.ndarray, tris: np.ndarray) -> np.ndarray:
     """Rotation vectors r + 2 pi k r/|r| (k in -2..2) chosen so that neighbours differ least:
     a breadth-first walk from the least-turned face of each connected piece, each face against
-    the face it was reached from (``_walk_branches``)."""
-    from scipy.sparse.csgraph import breadth_first_order, connected_components
-
+    the face it was reached from (``_kernels.path.walk_branches``)."""
     angle = np.linalg.norm(rotvec, axis=1)
     axis = np.where(angle[:, None] > ZERO_LENGTH, rotvec / np.maximum(angle, ZERO_LENGTH)[:, None], 0.0)
+    indptr, indices = triangle_adjacency(tris)
+    seeds = np.argsort(angle, kind="stable").astype(np.int64)  # each piece's root: its least-turned face
+    order, parent = _kc.breadth_first(indptr, indices, seeds, np.ones(len(rotvec), dtype=np.bool_))
     out = rotvec.copy()
-    graph = face_adjacency(tris)
-    count, labels = connected_components(graph, directed=False)
-    for piece in range(count):
-        members = np.nonzero(labels == piece)[0]
-        root = int(members[np.argmin(angle[members])])
-        order, parent = breadth_first_order(graph, root, directed=False, return_predecessors=True)
-        _walk_branches(order.astype(np.int64), parent.astype(np.int64), rotvec, axis, out)
+    _k.walk_branches(order, parent, rotvec, axis, out)
     return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _walk_branches(order, parent, rotvec, axis, out):
-    """In breadth-first order (each face after the face it was reached from): the branch
-    r + 2 pi k r/|r|, k in -2..2, nearest its parent's chosen one."""
-    for n in range(1, len(order)):
-        f, p = order[n], parent[order[n]]
-        best, best_d = 0.0, np.inf
-        for k in range(-2, 3):
-            shift = 2.0 * np.pi * k
-            d = 0.0
-            for i in range(3):
-                diff = rotvec[f, i] + shift * axis[f, i] - out[p, i]
-                d += diff * diff
-            if d < best_d:
-                best, best_d = shift, d
-        for i in range(3):
-            out[f, i] = rotvec[f, i] + best * axis[f, i]
 
 
 def face_deformation(source: np.ndarray, target: np.ndarray, tris: np.ndarray) -> FaceDeformation:
@@ -130,90 +94,8 @@ def face_deformation(source: np.ndarray, target: np.ndarray, tris: np.ndarray) -
 def _jacobians(d: FaceDeformation, t: float) -> np.ndarray:
     """(t, 3, 3) each face's J(t) = exp(t log R) exp(t log S)."""
     out = np.empty((len(d.rotvec), 3, 3))
-    _face_jacobians(d.rotvec, d.stretch_axes, d.log_sigma, float(t), out)
+    _k.face_jacobians(d.rotvec, d.stretch_axes, d.log_sigma, float(t), out)
     return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _scatter_lerped_edges(jac, edges, len0, len1, t, tail, head, weight, out):
-    """out[head] += w e and out[tail] -= w e for every face's three edges, where e is the edge
-    J e_src given the length on the straight path between the ends' (``len0``, ``len1`` (t, 3)):
-    the triangle of those lengths, turned in the plane of the triangle J e_src to fit it best
-    (2D Procrustes about the centroids). A face whose J e_src has no plane (or whose lengths
-    vanish) keeps J e_src."""
-    v = np.empty((3, 3))
-    px, py, qx, qy = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
-    for f in range(len(jac)):
-        for k in range(3):
-            for i in range(3):
-                v[k, i] = jac[f, i, 0] * edges[f, k, 0] + jac[f, i, 1] * edges[f, k, 1] + jac[f, i, 2] * edges[f, k, 2]
-        a = (1.0 - t) * len0[f, 0] + t * len1[f, 0]
-        b = (1.0 - t) * len0[f, 1] + t * len1[f, 1]
-        c = (1.0 - t) * len0[f, 2] + t * len1[f, 2]
-        # the plane of J e_src: u along its first edge, w across it (corners 0, v0, v0 + v1)
-        q1 = np.sqrt(v[0, 0] ** 2 + v[0, 1] ** 2 + v[0, 2] ** 2)
-        s0, s1, s2 = v[0, 0] + v[1, 0], v[0, 1] + v[1, 1], v[0, 2] + v[1, 2]
-        nx = v[0, 1] * s2 - v[0, 2] * s1
-        ny = v[0, 2] * s0 - v[0, 0] * s2
-        nz = v[0, 0] * s1 - v[0, 1] * s0
-        nn = np.sqrt(nx * nx + ny * ny + nz * nz)
-        if a > 1e-300 and q1 > 1e-300 and nn > 1e-24 * q1 * q1:
-            u0, u1, u2 = v[0, 0] / q1, v[0, 1] / q1, v[0, 2] / q1
-            n0, n1, n2 = nx / nn, ny / nn, nz / nn
-            w0, w1, w2 = n1 * u2 - n2 * u1, n2 * u0 - n0 * u2, n0 * u1 - n1 * u0
-            qx[1], qy[1] = q1, 0.0
-            qx[2], qy[2] = s0 * u0 + s1 * u1 + s2 * u2, s0 * w0 + s1 * w1 + s2 * w2
-            # the triangle of the lengths: corner 1 at (a, 0), |corner 2| = c, |corner 2 - corner 1| = b
-            x2 = (a * a + c * c - b * b) / (2.0 * a)
-            px[1], py[1] = a, 0.0
-            px[2], py[2] = x2, np.sqrt(max(c * c - x2 * x2, 0.0))
-            mpx, mpy = (px[1] + px[2]) / 3.0, (py[1] + py[2]) / 3.0
-            mqx, mqy = (qx[1] + qx[2]) / 3.0, (qy[1] + qy[2]) / 3.0
-            cross, dot = 0.0, 0.0
-            for k in range(3):
-                cross += (px[k] - mpx) * (qy[k] - mqy) - (py[k] - mpy) * (qx[k] - mqx)
-                dot += (px[k] - mpx) * (qx[k] - mqx) + (py[k] - mpy) * (qy[k] - mqy)
-            ang = np.arctan2(cross, dot)
-            cs, sn = np.cos(ang), np.sin(ang)
-            for k in range(3):
-                k1 = (k + 1) % 3
-                ex, ey = px[k1] - px[k], py[k1] - py[k]
-                dx, dy = cs * ex - sn * ey, sn * ex + cs * ey
-                v[k, 0] = dx * u0 + dy * w0
-                v[k, 1] = dx * u1 + dy * w1
-                v[k, 2] = dx * u2 + dy * w2
-        for k in range(3):
-            m = 3 * f + k
-            for i in range(3):
-                out[head[m], i] += weight[m] * v[k, i]
-                out[tail[m], i] -= weight[m] * v[k, i]
-
-
-@numba.njit(cache=True, nogil=True, parallel=True)
-def _face_jacobians(rotvec, axes, log_sigma, t, out):
-    """Per face: R(t) by Rodrigues' formula from t * rotvec, S(t) = V diag(exp(t log sigma)) V^T,
-    J = R S; one compiled pass (the frames' hot path)."""
-    for f in numba.prange(len(rotvec)):
-        x, y, z = t * rotvec[f, 0], t * rotvec[f, 1], t * rotvec[f, 2]
-        angle = np.sqrt(x * x + y * y + z * z)
-        if angle > 1e-12:
-            kx, ky, kz = x / angle, y / angle, z / angle
-            c, sn = np.cos(angle), np.sin(angle)
-        else:
-            kx, ky, kz, c, sn = 0.0, 0.0, 0.0, 1.0, 0.0
-        oc = 1.0 - c
-        r00, r01, r02 = c + kx * kx * oc, kx * ky * oc - kz * sn, kx * kz * oc + ky * sn
-        r10, r11, r12 = ky * kx * oc + kz * sn, c + ky * ky * oc, ky * kz * oc - kx * sn
-        r20, r21, r22 = kz * kx * oc - ky * sn, kz * ky * oc + kx * sn, c + kz * kz * oc
-        e0, e1, e2 = np.exp(t * log_sigma[f, 0]), np.exp(t * log_sigma[f, 1]), np.exp(t * log_sigma[f, 2])
-        for j in range(3):
-            # column j of S = sum_k e_k v_k v_k[j]
-            s0 = e0 * axes[f, 0, 0] * axes[f, j, 0] + e1 * axes[f, 0, 1] * axes[f, j, 1] + e2 * axes[f, 0, 2] * axes[f, j, 2]
-            s1 = e0 * axes[f, 1, 0] * axes[f, j, 0] + e1 * axes[f, 1, 1] * axes[f, j, 1] + e2 * axes[f, 1, 2] * axes[f, j, 2]
-            s2 = e0 * axes[f, 2, 0] * axes[f, j, 0] + e1 * axes[f, 2, 1] * axes[f, j, 1] + e2 * axes[f, 2, 2] * axes[f, j, 2]
-            out[f, 0, j] = r00 * s0 + r01 * s1 + r02 * s2
-            out[f, 1, j] = r10 * s0 + r11 * s1 + r12 * s2
-            out[f, 2, j] = r20 * s0 + r21 * s1 + r22 * s2
 
 
 class ArapPath:
@@ -231,8 +113,8 @@ class ArapPath:
         area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
         self.weight = np.maximum(area, ZERO_LENGTH) / max(float(area.mean()), ZERO_LENGTH)
         # the three edges of each face: (tail, head), and their source vectors
-        self.tail = self.tris[:, [0, 1, 2]].reshape(-1)
-        self.head = self.tris[:, [1, 2, 0]].reshape(-1)
+        edges = triangle_edges(self.tris).reshape(-1, 2)
+        self.tail, self.head = np.ascontiguousarray(edges[:, 0]), np.ascontiguousarray(edges[:, 1])
         self.edges = (self.source[self.tris[:, [1, 2, 0]]] - self.source[self.tris[:, [0, 1, 2]]])  # (t, 3, 3)
         self.lengths = (np.linalg.norm(self.edges, axis=2),
                         np.linalg.norm(self.target[self.tris[:, [1, 2, 0]]] - self.target[self.tris[:, [0, 1, 2]]], axis=2))
@@ -283,7 +165,7 @@ class ArapPath:
         n = len(self.source)
         b = np.zeros((n, 3))
         # +w e at heads, -w e at tails: e the face's edge J e with its length on the straight path
-        _scatter_lerped_edges(j, self.edges, self.lengths[0], self.lengths[1], float(t), self.tail, self.head,
+        _k.scatter_lerped_edges(j, self.edges, self.lengths[0], self.lengths[1], float(t), self.tail, self.head,
                               self.edge_weight, b)
         x = np.zeros((n, 3))
         if self.solver is not None:
@@ -370,8 +252,4 @@ def _volume(p: np.ndarray, tris: np.ndarray) -> float:
     return float(np.einsum("ti,ti->t", q[:, 0], np.cross(q[:, 1], q[:, 2])).sum() / 6.0)
 
 
-def is_closed(tris: np.ndarray) -> bool:
-    """Every edge is shared by exactly two triangles."""
-    e = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
-    _u, counts = np.unique(e, axis=0, return_counts=True)
-    return bool(len(counts)) and bool(np.all(counts == 2))
+__all__ = ["ArapPath", "arap_samples", "face_deformation", "frames_of", "is_closed", "path_figures", "thin_samples"]

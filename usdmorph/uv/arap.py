@@ -16,9 +16,9 @@ follows its neighbours.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from .._kernels import charts as _k
 from ..tolerances import TINY
 from ..triangles import edge_matrix, inverse_2x2, singular_values_2x2
 
@@ -58,60 +58,14 @@ def jacobians(tri_st: np.ndarray, grad: np.ndarray) -> np.ndarray:
     return np.swapaxes(tri_st, 1, 2) @ grad
 
 
-def triangle_adjacency(tri_values: np.ndarray):
-    """CSR (indptr, indices) of the triangles that share an edge (in shared-map values)."""
-    from scipy.sparse import coo_matrix
-
-    t = len(tri_values)
-    e = np.concatenate([tri_values[:, [0, 1]], tri_values[:, [1, 2]], tri_values[:, [2, 0]]])
-    e.sort(axis=1)
-    owner = np.tile(np.arange(t), 3)
-    order = np.lexsort((e[:, 1], e[:, 0]))
-    e, owner = e[order], owner[order]
-    same = np.all(e[1:] == e[:-1], axis=1)
-    a, b = owner[:-1][same], owner[1:][same]
-    graph = coo_matrix((np.ones(2 * len(a), dtype=np.int8), (np.r_[a, b], np.r_[b, a])), shape=(t, t)).tocsr()
-    return graph.indptr.astype(np.int64), graph.indices.astype(np.int64)
-
-
-@numba.njit(cache=True, nogil=True)
-def _unwrap(gamma, use, indptr, indices, seed_order):
-    """Breadth-first over neighbouring triangles, add whole turns to each angle so that it
-    differs from the triangle it was reached from by less than half a turn."""
-    t = len(gamma)
-    out = gamma.copy()
-    seen = np.zeros(t, dtype=np.bool_)
-    queue = np.empty(t, dtype=np.int64)
-    for s in seed_order:
-        if seen[s] or not use[s]:
-            continue
-        seen[s] = True
-        head = 0
-        tail = 1
-        queue[0] = s
-        while head < tail:
-            i = queue[head]
-            head += 1
-            for p in range(indptr[i], indptr[i + 1]):
-                j = indices[p]
-                if seen[j] or not use[j]:
-                    continue
-                d = out[j] - out[i]
-                d -= 2.0 * np.pi * np.floor((d + np.pi) / (2.0 * np.pi))
-                out[j] = out[i] + d
-                seen[j] = True
-                queue[tail] = j
-                tail += 1
-    return out
-
-
 def unwrap_angles(gamma: np.ndarray, use: np.ndarray, adjacency, labels: np.ndarray, weight: np.ndarray) -> np.ndarray:
     """Make per-triangle rotation angles continuous over each chart (a twist of more than
     half a turn must not flip direction halfway), then shift each chart by whole turns so its
     weighted mean angle lies in (-pi, pi]. ``use``: triangles that have an angle."""
     indptr, indices = adjacency
     seeds = np.argsort(-np.where(use, weight, -1.0), kind="stable")  # start at big triangles
-    out = _unwrap(np.asarray(gamma, dtype=np.float64), use, indptr, indices, seeds.astype(np.int64))
+    order, parent = _k.breadth_first(indptr, indices, seeds.astype(np.int64), np.ascontiguousarray(use, dtype=np.bool_))
+    out = _k.unwrap_along(np.asarray(gamma, dtype=np.float64), order, parent)
     count = int(labels.max(initial=-1)) + 1
     w = np.where(use, weight, 0.0)
     wsum = np.bincount(labels, weights=w, minlength=count)

@@ -1,4 +1,5 @@
-"""Folds and overlaps of a chart layout, and the repair that removes them (numpy, numba).
+"""Folds and overlaps of a chart layout, and the repair that removes them (numpy; the crossing
+sweep compiled, ``_kernels/charts.py``).
 
 A chart is injective when no triangle is turned over against the rest of it (locally
 injective) and its boundary does not cross itself; with both, no two of its triangles cover
@@ -11,61 +12,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from .._kernels import charts as _k
+from ..mesh import boundary_edges as _mesh_boundary_edges
 from ..triangles import degenerate_mask, signed_areas
 from .charts import chart_orientation
 
 
 def boundary_edges(tri_values: np.ndarray) -> np.ndarray:
-    """(m, 2) value pairs of the edges used by exactly one triangle."""
-    e = np.concatenate([tri_values[:, [0, 1]], tri_values[:, [1, 2]], tri_values[:, [2, 0]]]).astype(np.int64)
-    span = int(e.max(initial=0)) + 1
-    key = np.minimum(e[:, 0], e[:, 1]) * span + np.maximum(e[:, 0], e[:, 1])
-    _u, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    return e[counts[inverse] == 1]
-
-
-@numba.njit(cache=True, nogil=True)
-def _orient(ax, ay, bx, by, cx, cy):
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-
-
-@numba.njit(cache=True, nogil=True)
-def _crossings(values, edges, chart, order, count, crossed):
-    """Per chart, the number of pairs of its boundary edges that properly cross (edges
-    sorted by chart then by smallest x in ``order``; a sweep in x within each chart);
-    ``crossed`` (m,) is set for every edge of such a pair."""
-    out = np.zeros(count, dtype=np.int64)
-    m = len(order)
-    for oi in range(m):
-        i = order[oi]
-        a0, a1 = edges[i, 0], edges[i, 1]
-        ax, ay, bx, by = values[a0, 0], values[a0, 1], values[a1, 0], values[a1, 1]
-        xmax = max(ax, bx)
-        ymin, ymax = min(ay, by), max(ay, by)
-        for oj in range(oi + 1, m):
-            j = order[oj]
-            if chart[j] != chart[i]:
-                break
-            b0, b1 = edges[j, 0], edges[j, 1]
-            cx, cy, dx, dy = values[b0, 0], values[b0, 1], values[b1, 0], values[b1, 1]
-            if min(cx, dx) > xmax:
-                break
-            if max(cy, dy) < ymin or min(cy, dy) > ymax:
-                continue
-            if b0 == a0 or b0 == a1 or b1 == a0 or b1 == a1:
-                continue
-            d1 = _orient(ax, ay, bx, by, cx, cy)
-            d2 = _orient(ax, ay, bx, by, dx, dy)
-            d3 = _orient(cx, cy, dx, dy, ax, ay)
-            d4 = _orient(cx, cy, dx, dy, bx, by)
-            if ((d1 > 0 and d2 < 0) or (d1 < 0 and d2 > 0)) and ((d3 > 0 and d4 < 0) or (d3 < 0 and d4 > 0)):
-                out[chart[i]] += 1
-                crossed[i] = True
-                crossed[j] = True
-    return out
+    """(m, 2) value pairs of the edges used by exactly one triangle (``mesh.boundary_edges``)."""
+    return _mesh_boundary_edges(tri_values)
 
 
 def boundary_crossings(values: np.ndarray, edges: np.ndarray, edge_chart: np.ndarray, count: int,
@@ -78,7 +35,7 @@ def boundary_crossings(values: np.ndarray, edges: np.ndarray, edge_chart: np.nda
         return np.zeros(count, dtype=np.int64)
     xmin = np.minimum(values[edges[:, 0], 0], values[edges[:, 1], 0])
     order = np.lexsort((xmin, edge_chart)).astype(np.int64)
-    return _crossings(np.ascontiguousarray(values, dtype=np.float64), edges.astype(np.int64),
+    return _k.crossings(np.ascontiguousarray(values, dtype=np.float64), edges.astype(np.int64),
                       edge_chart.astype(np.int64), order, count, crossed)
 
 

@@ -67,7 +67,7 @@ def _pieces(tri_values: np.ndarray, tris: Triangulation, flat: np.ndarray) -> tu
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    from .arap import triangle_adjacency
+    from ..mesh import triangle_adjacency
 
     t = len(tri_values)
     indptr, indices = triangle_adjacency(tri_values)

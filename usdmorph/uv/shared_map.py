@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..mesh import triangle_adjacency
 from ..model import SharedUV, Triangulation, UVSet
 from ..options import UV_METHODS
 from ..tolerances import TINY
@@ -62,7 +63,7 @@ def _arap_layout(s_vals, t_vals, tri_values, labels, count, k, rest, area3d, ble
     _d, good_t = chart_orientation(t_tri, labels, count)
     good_s &= arap.plausible(j_s, labels, count, area3d)
     good_t &= arap.plausible(j_t, labels, count, area3d)
-    adjacency = arap.triangle_adjacency(tri_values)
+    adjacency = triangle_adjacency(tri_values)
     ideal = arap.ideal_jacobians(j_s, j_t, good_s, good_t, blend,
                                  unwrap=lambda gamma, use: arap.unwrap_angles(gamma, use, adjacency, labels, area3d))
     weight = area3d * np.where(good_s | good_t, 1.0, arap.BAD_WEIGHT)

@@ -33,7 +33,7 @@ def edge_pieces(tris: np.ndarray) -> tuple[int, np.ndarray]:
     pieces, each laid out on its own."""
     from scipy.sparse.csgraph import connected_components
 
-    from .arap import triangle_adjacency
+    from ..mesh import triangle_adjacency
 
     indptr, indices = triangle_adjacency(tris)
     graph = sp.csr_matrix((np.ones(len(indices), dtype=np.int8), indices, indptr), shape=(len(tris), len(tris)))

@@ -3,17 +3,9 @@
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
-
-@numba.njit(cache=True, nogil=True, parallel=True)
-def _cross_fade(a, b, w, out):
-    h = a.shape[0]
-    for y in numba.prange(h):
-        for x in range(a.shape[1]):
-            for c in range(a.shape[2]):
-                out[y, x, c] = (1.0 - w) * a[y, x, c] + w * b[y, x, c]
+from .._kernels import pixels as _k
 
 
 def cross_fade(a: np.ndarray, b: np.ndarray, weight: float, out: np.ndarray | None = None) -> np.ndarray:
@@ -21,6 +13,5 @@ def cross_fade(a: np.ndarray, b: np.ndarray, weight: float, out: np.ndarray | No
     into ``out`` when given (the fallback's pre-blended keys reuse one buffer)."""
     if out is None:
         out = np.empty_like(a)
-    _cross_fade(np.ascontiguousarray(a), np.ascontiguousarray(b), float(weight), out)
+    _k.cross_fade(np.ascontiguousarray(a), np.ascontiguousarray(b), float(weight), out)
     return out
-

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..raster import rasterize, uv_to_pixel
-from .gutter import _nearest_known
+from .gutter import nearest_known
 from .seams import Seams, continue_across
 
 
@@ -48,7 +48,7 @@ def compute_coverage(shared_tri_st: np.ndarray, size: tuple[int, int], ring: flo
         continue_across(tri_px.reshape(-1, 3, 2), seams, inside, tri_id, bary, reach)
     hit = tri_id >= 0
     # the gutter's dilation depends only on where triangles are: found once for every texture
-    offsets = _nearest_known(hit) if hit.any() and not hit.all() else None
+    offsets = nearest_known(hit) if hit.any() and not hit.all() else None
     return Coverage(tri_id=tri_id, bary=bary, inside=inside,
                     tri_st=np.ascontiguousarray(shared_tri_st, dtype=np.float64), gutter_offsets=offsets)
 

@@ -12,9 +12,9 @@ not (a UV layout on a squashed or twisted surface) only the 3D frames are right.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from .._kernels import pixels as _k
 from ..tolerances import SINGULAR_ST_FRAME, ZERO_LENGTH
 from ..triangles import edge_matrix, inverse_2x2
 from .coverage import Coverage
@@ -86,24 +86,6 @@ def turns_between(frames_in, frames_out) -> np.ndarray:
     return u
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
-def _reframe(img, tri_id, offsets, has_offsets, u):
-    h, w = tri_id.shape
-    for y in numba.prange(h):
-        for x in range(w):
-            k = tri_id[y, x]
-            if k < 0 and has_offsets:
-                k = tri_id[y + offsets[y, x, 0], x + offsets[y, x, 1]]
-            nx, ny, nz = img[y, x, 0], img[y, x, 1], img[y, x, 2]
-            if k >= 0:
-                nx, ny = u[k, 0, 0] * nx + u[k, 0, 1] * ny, u[k, 1, 0] * nx + u[k, 1, 1] * ny
-            norm = np.sqrt(nx * nx + ny * ny + nz * nz)
-            if norm > ZERO_LENGTH:
-                img[y, x, 0], img[y, x, 1], img[y, x, 2] = nx / norm, ny / norm, nz / norm
-            else:
-                img[y, x, 0], img[y, x, 1], img[y, x, 2] = 0.0, 0.0, 1.0
-
-
 def reframe_normals(normals: np.ndarray, coverage: Coverage, input_tri_st: np.ndarray,
                     tri_points: np.ndarray | None = None, shared_tri_st: np.ndarray | None = None) -> np.ndarray:
     """A warped tangent-space normal map (h, w, 3), values in [-1, 1], re-expressed in the shared
@@ -118,28 +100,15 @@ def reframe_normals(normals: np.ndarray, coverage: Coverage, input_tri_st: np.nd
     else:
         u = tangent_turns(coverage.tri_st, input_tri_st)
     offsets = coverage.gutter_offsets
-    _reframe(normals, coverage.tri_id, offsets if offsets is not None else np.zeros((1, 1, 2), np.int32),
+    _k.reframe(normals, coverage.tri_id, offsets if offsets is not None else np.zeros((1, 1, 2), np.int32),
              offsets is not None, u)
     return normals
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
-def _normalise(img):
-    for y in numba.prange(img.shape[0]):
-        for x in range(img.shape[1]):
-            n = np.sqrt(img[y, x, 0] ** 2 + img[y, x, 1] ** 2 + img[y, x, 2] ** 2)
-            if n > ZERO_LENGTH:
-                for c in range(3):
-                    img[y, x, c] /= n
-            else:
-                img[y, x, 0], img[y, x, 1], img[y, x, 2] = 0.0, 0.0, 1.0
-
-
 def normalise(img: np.ndarray) -> np.ndarray:
     """Unit vectors (h, w, 3), in place ((0, 0, 1) where a blend cancels out). Returns it."""
-    _normalise(img)
+    _k.normalise(img)
     return img
-
 
 
 def turn_normals(normals: np.ndarray, turns: np.ndarray) -> np.ndarray:

@@ -19,10 +19,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-from ..tolerances import PIXEL_AREA, SEAM_EDGE_LENGTH2, SEAM_SLACK
+from .._kernels import seams as _k
+from ..mesh import triangle_edges
 from ..triangles import islands
 
 
@@ -63,7 +63,8 @@ def find_seams(tri_points: np.ndarray, tri_values: np.ndarray) -> Seams:
     tri = np.repeat(np.arange(t), 3)
     li = np.tile(local[:, 0], t)
     lj = np.tile(local[:, 1], t)
-    p, q = tri_points[tri, li], tri_points[tri, lj]
+    edges = triangle_edges(tri_points).reshape(-1, 2)  # triangle by triangle: li -> lj
+    p, q = edges[:, 0], edges[:, 1]
     lo, hi = np.minimum(p, q), np.maximum(p, q)
     key = lo * (int(tri_points.max()) + 1) + hi
     order = np.argsort(key, kind="stable")
@@ -88,111 +89,6 @@ def find_seams(tri_points: np.ndarray, tri_values: np.ndarray) -> Seams:
     return Seams(tri_a=np.concatenate([t0, t1]), tri_b=np.concatenate([t1, t0]), a=a, b=b, chart=chart)
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
-def _bary(x, y, tri_px, k):
-    x0, y0 = tri_px[k, 0, 0], tri_px[k, 0, 1]
-    x1, y1 = tri_px[k, 1, 0], tri_px[k, 1, 1]
-    x2, y2 = tri_px[k, 2, 0], tri_px[k, 2, 1]
-    area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-    if abs(area) < PIXEL_AREA:
-        return False, 0.0, 0.0, 0.0
-    inv = 1.0 / area
-    l0 = ((x1 - x) * (y2 - y) - (x2 - x) * (y1 - y)) * inv
-    l1 = ((x2 - x) * (y0 - y) - (x0 - x) * (y2 - y)) * inv
-    return True, l0, l1, 1.0 - l0 - l1
-
-
-@numba.njit(cache=True, nogil=True)
-def _continue(tri_px, tri_a, tri_b, a, b, chart, inside, tri_id, bary, reach):
-    """Give the gutter texels within ``reach`` texels of a seam the triangle and barycentrics
-    of the point across the seam (see the module docstring). Sequential over seam edges, so
-    the result does not depend on the thread count; ties go to the earlier edge."""
-    h, w = inside.shape
-    best = np.full((h, w), np.inf)
-    for e in range(len(tri_a)):
-        ka = tri_a[e]
-        kb = tri_b[e]
-        ax0, ay0 = tri_px[ka, a[e, 0], 0], tri_px[ka, a[e, 0], 1]
-        ax1, ay1 = tri_px[ka, a[e, 1], 0], tri_px[ka, a[e, 1], 1]
-        third = 3 - a[e, 0] - a[e, 1]
-        ax2, ay2 = tri_px[ka, third, 0], tri_px[ka, third, 1]
-        bx0, by0 = tri_px[kb, b[e, 0], 0], tri_px[kb, b[e, 0], 1]
-        bx1, by1 = tri_px[kb, b[e, 1], 0], tri_px[kb, b[e, 1], 1]
-        third_b = 3 - b[e, 0] - b[e, 1]
-        bx2, by2 = tri_px[kb, third_b, 0], tri_px[kb, third_b, 1]
-        dax, day = ax1 - ax0, ay1 - ay0
-        dbx, dby = bx1 - bx0, by1 - by0
-        la = dax * dax + day * day
-        if la < SEAM_EDGE_LENGTH2 or dbx * dbx + dby * dby < SEAM_EDGE_LENGTH2:
-            continue
-        side_a = dax * (ay2 - ay0) - day * (ax2 - ax0)  # which side of the edge A lies on
-        side_b = dbx * (by2 - by0) - dby * (bx2 - bx0)
-        if side_a == 0.0 or side_b == 0.0:
-            continue
-        # S(z) = b0 + r (z - a0), or b0 + r conj(z - a0) when B is A's mirror image across e;
-        # either way S(a1) = b1, and the outside of A lands inside B
-        mirror = (side_a > 0) == (side_b > 0)
-        if mirror:  # r = (b1 - b0) / conj(a1 - a0)
-            rr = (dbx * dax - dby * day) / la
-            ri = (dby * dax + dbx * day) / la
-        else:  # r = (b1 - b0) / (a1 - a0)
-            rr = (dbx * dax + dby * day) / la
-            ri = (dby * dax - dbx * day) / la
-        xmin = max(int(np.ceil(min(ax0, ax1) - reach)), 0)
-        xmax = min(int(np.floor(max(ax0, ax1) + reach)), w - 1)
-        ymin = max(int(np.ceil(min(ay0, ay1) - reach)), 0)
-        ymax = min(int(np.floor(max(ay0, ay1) + reach)), h - 1)
-        r2 = reach * reach
-        for y in range(ymin, ymax + 1):
-            for x in range(xmin, xmax + 1):
-                if inside[y, x]:
-                    continue
-                gx = x - ax0
-                gy = y - ay0
-                if (dax * gy - day * gx) * side_a > 0:  # on A's own side of the edge
-                    continue
-                u = min(max((gx * dax + gy * day) / la, 0.0), 1.0)
-                ex = gx - u * dax
-                ey = gy - u * day
-                d = ex * ex + ey * ey
-                if d > r2 or d >= best[y, x]:
-                    continue
-                if mirror:
-                    gy = -gy
-                qx = bx0 + rr * gx - ri * gy
-                qy = by0 + ri * gx + rr * gy
-                # the triangle under S(g): the one across the seam, else the one covering the
-                # texel there if it is in the same chart, else the one across, clamped
-                ok, l0, l1, l2 = _bary(qx, qy, tri_px, kb)
-                k = kb
-                if not (ok and l0 >= -SEAM_SLACK and l1 >= -SEAM_SLACK and l2 >= -SEAM_SLACK):
-                    ix = int(np.floor(qx + 0.5))
-                    iy = int(np.floor(qy + 0.5))
-                    found = False
-                    if 0 <= ix < w and 0 <= iy < h and inside[iy, ix]:
-                        kk = tri_id[iy, ix]
-                        if chart[kk] == chart[kb]:
-                            ok2, m0, m1, m2 = _bary(qx, qy, tri_px, kk)
-                            if ok2:
-                                k, l0, l1, l2, found = kk, m0, m1, m2, True
-                    if not found:
-                        if not ok:
-                            continue
-                        l0 = max(l0, 0.0)
-                        l1 = max(l1, 0.0)
-                        l2 = max(l2, 0.0)
-                        s = l0 + l1 + l2
-                        if s <= 0.0:
-                            continue
-                        l0, l1, l2 = l0 / s, l1 / s, l2 / s
-                best[y, x] = d
-                tri_id[y, x] = k
-                bary[y, x, 0] = l0
-                bary[y, x, 1] = l1
-                bary[y, x, 2] = l2
-    return best
-
-
 def continue_across(tri_px: np.ndarray, seams: Seams, inside: np.ndarray, tri_id: np.ndarray, bary: np.ndarray,
                     reach: float) -> np.ndarray:
     """Fill ``tri_id`` / ``bary`` (h, w) in place for gutter texels within ``reach`` texels of
@@ -200,7 +96,7 @@ def continue_across(tri_px: np.ndarray, seams: Seams, inside: np.ndarray, tri_id
     (h, w) bool mask of texels it filled."""
     if len(seams) == 0 or reach <= 0:
         return np.zeros(inside.shape, dtype=bool)
-    best = _continue(np.ascontiguousarray(tri_px, dtype=np.float64), seams.tri_a, seams.tri_b,
+    best = _k.continue_across(np.ascontiguousarray(tri_px, dtype=np.float64), seams.tri_a, seams.tri_b,
                      np.ascontiguousarray(seams.a), np.ascontiguousarray(seams.b), seams.chart,
                      inside, tri_id, bary, float(reach))
     return np.isfinite(best)

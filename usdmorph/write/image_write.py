@@ -34,7 +34,7 @@ def write_exr(path: str, pixels: np.ndarray, metadata: dict[str, str] | None = N
         _write_tiled_exr(path, data, metadata, half, compression, names)
         return
     if half:  # one compiled pass over the pixels (twice numpy's speed on two cores), clamping as it goes
-        from ..warp.half import to_half_planes  # numba: not for the verifier, which only reads
+        from .half import to_half_planes  # compiled kernels: not for the verifier, which only reads
 
         planes = list(to_half_planes(data, clamp=True))
     else:
@@ -51,7 +51,7 @@ def write_exr_blend(path: str, a: np.ndarray, b: np.ndarray, weight: float, meta
 
         write_exr(path, cross_fade(a, b, weight), metadata, half, compression, tiled, layout)
         return
-    from ..warp.half import blend_to_half_planes
+    from .half import blend_to_half_planes
 
     names, metadata = _checked(np.shape(a), layout, metadata)
     if np.shape(b) != np.shape(a):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 
 from ..read import image_read
@@ -14,11 +15,10 @@ def verify_staged(stage_path: str, textures: list[str], size: tuple[int, int], s
     """The staged stage opens, holds the morph mesh with ``samples`` points samples, resolves
     every asset it names, and every EXR decodes whole at ``size``; raises ``WriteError``
     otherwise. ``threads``: the decoders' threads (0: all cores), set in a fresh process."""
-    if threads is not None:
-        image_read.configure(threads)
-    verify_stage(stage_path, samples, os.path.dirname(textures[0]) if textures else None)
-    for path in textures:
-        image_write.verify_exr(path, size)
+    with image_read.configured(threads or 0) if threads is not None else contextlib.nullcontext():
+        verify_stage(stage_path, samples, os.path.dirname(textures[0]) if textures else None)
+        for path in textures:
+            image_write.verify_exr(path, size)
 
 
 def before_job() -> None:

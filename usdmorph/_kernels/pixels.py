@@ -1,16 +1,26 @@
-"""float32 -> IEEE 754 half precision, in a compiled parallel kernel: the planes of every EXR
-written (numpy's ``astype(np.float16)`` converts about 110M values a second on one core; a 4096²
-RGB texture is 50M). Round to nearest, ties to even, the same bits as numpy's conversion for
-every finite value and infinity (tested); any NaN becomes a quiet NaN of its sign.
-"""
+"""Per-texel passes over (h, w, c) float32 images: the cross-fade (thesis eq. 3.13), float32 ->
+IEEE 754 half bits (round to nearest, ties to even: numpy's bits for every finite value and
+infinity), and unit normals re-expressed in the shared map's tangent frames."""
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from ._jit import inline, parallel, prange
+from .geometry import unit_or_z
 
-@numba.njit(cache=True, nogil=True, inline="always")
+
+@parallel
+def cross_fade(a, b, w, out):
+    """out = (1 - w) a + w b."""
+    h = a.shape[0]
+    for y in prange(h):
+        for x in range(a.shape[1]):
+            for c in range(a.shape[2]):
+                out[y, x, c] = (1.0 - w) * a[y, x, c] + w * b[y, x, c]
+
+
+@inline
 def _half_bits(bits):
     """The half's bits for a float32's bits (uint32)."""
     sign = np.uint16((bits >> np.uint32(16)) & np.uint32(0x8000))
@@ -38,7 +48,7 @@ def _half_bits(bits):
     return sign | np.uint16(base)
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@inline
 def _half_bits_clamped(bits):
     """``_half_bits`` of the value clamped to half's range first (beyond +-65504, infinities
     included, the largest finite half; NaN stays NaN): as ``np.clip(v, -65504, 65504)`` then
@@ -49,22 +59,25 @@ def _half_bits_clamped(bits):
     return _half_bits(bits)
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
-def _to_half(bits, out, clamp):
+@parallel
+def to_half(bits, out, clamp):
+    """out (c, h, w) uint16: the half bits of ``bits`` (h, w, c) uint32 (a float32 image's),
+    clamped to half's range when ``clamp``."""
     h, w, c = bits.shape
-    for y in numba.prange(h):
+    for y in prange(h):
         for x in range(w):
             for k in range(c):
                 out[k, y, x] = _half_bits_clamped(bits[y, x, k]) if clamp else _half_bits(bits[y, x, k])
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
-def _blend_to_half(a, b, weight, out):
+@parallel
+def blend_to_half(a, b, weight, out):
+    """out (c, h, w) uint16: the clamped half bits of ``cross_fade(a, b, weight)``, row by row."""
     h, w, c = a.shape
-    for y in numba.prange(h):
+    for y in prange(h):
         row = np.empty((w, c), dtype=np.float32)
         for x in range(w):
-            for k in range(c):  # warp.blend.cross_fade's arithmetic, to the same float32
+            for k in range(c):  # cross_fade's arithmetic, to the same float32
                 row[x, k] = (1.0 - weight) * a[y, x, k] + weight * b[y, x, k]
         bits = row.view(np.uint32)
         for x in range(w):
@@ -72,20 +85,25 @@ def _blend_to_half(a, b, weight, out):
                 out[k, y, x] = _half_bits_clamped(bits[x, k])
 
 
-def to_half_planes(pixels: np.ndarray, clamp: bool = False) -> np.ndarray:
-    """(c, h, w) float16: the channels of (h, w, c) float32 ``pixels`` as contiguous planes,
-    in one pass over them; ``clamp``: values beyond half's range become +-65504 (an EXR's
-    pixels), else infinity as numpy's conversion."""
-    src = np.ascontiguousarray(pixels, dtype=np.float32)
-    out = np.empty((src.shape[2], *src.shape[:2]), dtype=np.uint16)
-    _to_half(src.view(np.uint32), out, bool(clamp))
-    return out.view(np.float16)
+@parallel
+def reframe(img, tri_id, offsets, has_offsets, u):
+    """Each texel's normal (x, y) turned by its triangle's ``u`` (t, 2, 2) (a gutter texel's:
+    its nearest covered texel's, through ``offsets`` (h, w, 2) when ``has_offsets``), made unit."""
+    h, w = tri_id.shape
+    for y in prange(h):
+        for x in range(w):
+            k = tri_id[y, x]
+            if k < 0 and has_offsets:
+                k = tri_id[y + offsets[y, x, 0], x + offsets[y, x, 1]]
+            nx, ny, nz = img[y, x, 0], img[y, x, 1], img[y, x, 2]
+            if k >= 0:
+                nx, ny = u[k, 0, 0] * nx + u[k, 0, 1] * ny, u[k, 1, 0] * nx + u[k, 1, 1] * ny
+            img[y, x, 0], img[y, x, 1], img[y, x, 2] = unit_or_z(nx, ny, nz)
 
 
-def blend_to_half_planes(a: np.ndarray, b: np.ndarray, weight: float) -> np.ndarray:
-    """``to_half_planes(cross_fade(a, b, weight), clamp=True)`` in one pass, without the
-    float32 image between (a fallback key's pixels go straight to its EXR)."""
-    a32, b32 = (np.ascontiguousarray(x, dtype=np.float32) for x in (a, b))
-    out = np.empty((a32.shape[2], *a32.shape[:2]), dtype=np.uint16)
-    _blend_to_half(a32, b32, float(weight), out)
-    return out.view(np.float16)
+@parallel
+def normalise(img):
+    """Each texel's (x, y, z) made unit, (0, 0, 1) where it has no length."""
+    for y in prange(img.shape[0]):
+        for x in range(img.shape[1]):
+            img[y, x, 0], img[y, x, 1], img[y, x, 2] = unit_or_z(img[y, x, 0], img[y, x, 1], img[y, x, 2])
