@@ -23,7 +23,7 @@ inside the islands). Peers:
 --interleaved RUNS: sampling alone against cv2.remap, runs interleaved, medians.
 Time is the best of --repeat runs (slow peers: one run); Mtexel/s is output texels over the
 whole time (usdmorph: raster + sample); peak MB is the largest rise of the process's resident
-memory while the method runs, sampled every 2 ms (it sees numba's, OpenCV's and OpenImageIO's
+memory while the method runs, sampled every 2 ms (it sees the kernels', OpenCV's and OpenImageIO's
 allocations, which tracemalloc does not), next to the output's float32 size.
 The machine is shared and noisy: read the ratios within a row.
 """
@@ -213,8 +213,9 @@ def interleaved(size: int, cells: int, runs: int) -> dict:
     the machine's noise hits both alike; then the kernels with preallocated outputs and with
     one thread each."""
     import cv2
-    import numba
 
+    from usdmorph import _kernels
+    from usdmorph._kernels import sampling
     from usdmorph.warp import resample
 
     _p, counts, _i, xy = uv_cases.grid(cells, cells)
@@ -253,14 +254,13 @@ def interleaved(size: int, cells: int, runs: int) -> dict:
         return round(float(np.median([(lambda t0: (fn(), time.perf_counter() - t0)[1])(time.perf_counter())
                                       for _ in range(runs)])), 3)
 
-    for threads in (numba.config.NUMBA_NUM_THREADS, 1):
-        numba.set_num_threads(threads)
+    for threads in (os.cpu_count() or 1, 1):
         cv2.setNumThreads(threads)
-        row[f"kernel_bilinear_preallocated_{threads}t_s"] = median(
-            lambda: resample._sample(cov.tri_id, cov.inside, cov.bary, src, jac, subs, tex, 0, 0, 1, 1, out))
+        with _kernels.threads(threads):
+            row[f"kernel_bilinear_preallocated_{threads}t_s"] = median(
+                lambda: sampling.sample(cov.tri_id, cov.inside, cov.bary, src, jac, subs, tex, 0, 0, 1, 1, out))
         row[f"cv2_linear_preallocated_{threads}t_s"] = median(
             lambda: cv2.remap(tex, mx, my, cv2.INTER_LINEAR, dst=out, borderMode=cv2.BORDER_REFLECT))
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     cv2.setNumThreads(-1)
     return row
 
@@ -312,7 +312,7 @@ def main() -> int:
     if args.table:
         print(tables(args.table))
         return 0
-    # compile (or load from numba's cache) every kernel before anything is timed
+    # touch every filter once before anything is timed (the pages of the extension, the caches)
     warm = compute_coverage(np.array([[[0.1, 0.1], [0.9, 0.1], [0.5, 0.9]]]), (32, 32))
     for f in ("bicubic", "lanczos3", "bilinear", "nearest"):
         warp_texture(np.ones((16, 16, 3), np.float32), warm, np.array([[[0.1, 0.1], [0.9, 0.1], [0.5, 0.9]]]), filter=f)

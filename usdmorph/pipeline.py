@@ -30,7 +30,7 @@ from .read.inputs import read_meshes
 from .read.textures import atlas_side, read_colour
 from .runtime import progress
 from .runtime.isolate import DEFAULT_TIMEOUT_S, Child
-from .runtime.schedule import Schedule, Task
+from .runtime.schedule import Schedule
 from .udim import tiles_used, udim_layout
 from .write import commit, digest, schema
 from .write.plan import correspondence_attributes, rel, stage_plan
@@ -45,7 +45,7 @@ if TYPE_CHECKING:  # the steps' modules load in a thread while the reader child 
 
 log = logging.getLogger("usdmorph")
 
-#: the steps' modules (their kernels, scipy), imported by ``_preload``
+#: the steps' modules (scipy, the compiled kernels), imported by ``_preload``
 STEP_MODULES = ("usdmorph.correspond.match", "usdmorph.material.inputs", "usdmorph.shape.path",
                 "usdmorph.uv.shared_map", "usdmorph.warp.coverage", "usdmorph.warp.gutter", "usdmorph.warp.resample",
                 "usdmorph.warp.seams", "usdmorph.warp.transfer", "usdmorph.write.half", "usdmorph.write.textures")
@@ -121,14 +121,13 @@ class Shape:
 @dataclass(frozen=True)
 class RunState:
     """Where the run keeps its scratch files and its step timings, and the schedule that owns
-    what it overlaps (``runtime/schedule.py``): the verifier's process (started early, None when
-    the run is not isolated) and the later kernels' loading (waited for before they are needed)."""
+    what it overlaps (``runtime/schedule.py``) with the verifier's process it started (early;
+    None when the run is not isolated)."""
 
     scratch: str
     timer: progress.StepTimer
     schedule: Schedule
     verifier: Child | None = None
-    kernels: Task | None = None
     threads: int = 0  # the kernels' threads on any thread of the run (0: all cores)
 
 
@@ -184,25 +183,15 @@ def morph(source: str, target: str, output: str, options: MorphOptions | None = 
 #: only what the steps leave idle (nice 10 gets about a tenth of a contended core)
 VERIFIER_NICE = 10
 
-#: the kernels the shared map calls (``_kernels`` modules), loaded while the reader child works;
-#: the others (the warps', the path's) load in a thread beside the shared map, which leaves a core idle
-EARLY_KERNELS = ("raster", "triangles", "charts", "geometry")
-LATE_KERNELS = ("sampling", "gutter", "pixels", "seams", "path")
-
-
-def _preload(early: bool) -> None:
-    """``early``: import the steps' modules and load the shared map's kernels from numba's
-    cache (``EARLY_KERNELS``), while the reader child works; else load the rest. Only a head
-    start: whatever fails here is loaded, or fails with its own message, where a step needs it."""
+def _preload() -> None:
+    """Import the steps' modules (``STEP_MODULES``: scipy, the compiled kernels) while the reader
+    child works. Only a head start: whatever fails here fails with its own message where a step
+    needs it."""
     import importlib
 
     try:
-        if early:
-            for name in STEP_MODULES:
-                importlib.import_module(name)
-        from . import _kernels
-
-        _kernels.load_cached(EARLY_KERNELS if early else LATE_KERNELS)
+        for name in STEP_MODULES:
+            importlib.import_module(name)
     except Exception:  # noqa: BLE001 - see the docstring
         log.debug("preloading the steps' modules failed", exc_info=True)
 
@@ -219,7 +208,7 @@ def _under_lock(source: str, target: str, output: str, o: MorphOptions, scratch:
     """The steps, in order, under the output's lock."""
     timer = progress.StepTimer()
     # the reader is a child process: meanwhile this one loads what the steps after it need
-    preload = schedule.start(_preload, True, name="usdmorph-preload")
+    preload = schedule.start(_preload, name="usdmorph-preload")
     try:
         with timer.step("read_meshes", f"reading {source} and {target}"):
             src, tgt, notes = read_meshes(source, target, o.read, o.run, scratch)
@@ -227,15 +216,14 @@ def _under_lock(source: str, target: str, output: str, o: MorphOptions, scratch:
         preload.join()
     from . import _kernels
 
-    schedule.enter(_kernels.threads(o.run.threads))  # numba's cap holds for the thread that sets it
+    schedule.enter(_kernels.threads(o.run.threads))  # the cap is per thread: the map's thread sets its own
     for note in notes:
         log.warning("%s", note)
     commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], o.run.force)
     # the verifier's interpreter and libraries load while this process builds the shared map,
     # on the core that map leaves idle (not while the EXRs are encoded, which need both)
     verifier = schedule.own(Child("usdmorph.write.verify", nice=VERIFIER_NICE)) if o.run.isolate else None
-    kernels = schedule.start(_preload, False, name="usdmorph-preload")
-    return _steps(output, o, RunState(scratch, timer, schedule, verifier, kernels, o.run.threads), src, tgt)
+    return _steps(output, o, RunState(scratch, timer, schedule, verifier, o.run.threads), src, tgt)
 
 
 def _steps(output: str, o: MorphOptions, run: RunState, src: MeshData, tgt: MeshData) -> MorphResult:
@@ -243,8 +231,6 @@ def _steps(output: str, o: MorphOptions, run: RunState, src: MeshData, tgt: Mesh
     timer = run.timer
     inputs = correspond(src, tgt, o.match, timer)
     decoded, shared = decode_beside_shared_map(inputs, o, timer, run)
-    if run.kernels is not None:
-        run.kernels.join()
     with timer.step("rasterize", f"rasterising the shared map at {shared.grid[0] * shared.size}x"
                     f"{shared.grid[1] * shared.size}"):
         shared = rasterize_shared(inputs, shared, o.shared_uv)

@@ -10,14 +10,12 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
-import subprocess
-import sys
 import threading
 
 import OpenEXR
 import OpenImageIO as oiio
 import pytest
-from conftest import ROOT, SAMPLES
+from conftest import SAMPLES
 
 import usdmorph
 from usdmorph import _kernels
@@ -104,25 +102,3 @@ def test_two_morphs_in_two_threads_give_what_each_gives_alone(tmp_path):
     assert errors == []
     for name in ("box", "blob"):
         assert _digests(tmp_path / "together" / name) == _digests(tmp_path / "alone" / name)
-
-
-def test_two_morphs_in_two_threads_on_numbas_workqueue_layer(tmp_path):
-    """The layer numba falls back to without OpenMP or TBB aborted the process ("The workqueue
-    threading layer is not threadsafe", rc 134) when two threads launched parallel kernels."""
-    code = f"""
-import threading, usdmorph
-pairs = {[BOX, BLOB]!r}
-errors = []
-def one(k):
-    try:
-        usdmorph.morph(*pairs[k], {str(tmp_path)!r} + f"/m{{k}}/m.usdc", threads=2)
-    except BaseException as exc:
-        errors.append(exc)
-workers = [threading.Thread(target=one, args=(k,)) for k in range(2)]
-[w.start() for w in workers]; [w.join() for w in workers]
-import numba; print(numba.threading_layer(), len(errors))
-"""
-    env = {**os.environ, "NUMBA_THREADING_LAYER": "workqueue"}
-    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900, cwd=ROOT)
-    assert done.returncode == 0, done.stderr[-2000:]
-    assert done.stdout.split() == ["workqueue", "0"], done.stdout

@@ -316,3 +316,45 @@ def test_the_read_back_refuses_a_damaged_exr_and_passes_a_whole_one(tmp_path, ho
     _damaged(path, how)
     with pytest.raises(WriteError, match=r"written texture '.*t\.exr' does not read back complete"):
         verify_exr(path, (160, 96))
+
+
+def test_a_signal_whose_exception_was_swallowed_ends_the_run_at_the_next_step():
+    """Python raises a signal handler's exception wherever the main thread is; inside a
+    finaliser or a library's blanket except it is dropped. The step timer raises it again."""
+    from usdmorph.runtime import lifecycle, progress
+
+    timer = progress.StepTimer()
+    try:
+        lifecycle.on_sigint(signal.SIGINT, None)
+    except KeyboardInterrupt:
+        pass  # swallowed on its way
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with timer.step("next", "the next step"):
+                pass
+        lifecycle.signals_handled()
+        with timer.step("after", "a step once the command line has reported it"):
+            pass
+    finally:
+        lifecycle.signals_handled()
+
+
+def test_a_signal_stops_a_compiled_kernel_in_the_middle(tmp_path):
+    """Issue 24: a kernel launched from the main thread asks Python for signals as it runs: a
+    SIGINT during a large warp stops it before its last row (the rows after stay unwritten)."""
+    script = tmp_path / "k.py"
+    script.write_text(
+        "import signal, sys, threading, os, numpy as np\n"
+        "from usdmorph._kernels import sampling\n"
+        "h = w = 4096\n"
+        "tri_id = np.zeros((h, w), np.int32); inside = np.zeros((h, w), bool); bary = np.full((h, w, 3), 1 / 3, np.float32)\n"
+        "tri = np.array([[[0.1, 0.1], [0.9, 0.1], [0.5, 0.9]]]); jac = np.zeros((1, 2, 2)); subs = np.full(1, 8, np.int32)\n"
+        "tex = np.ones((64, 64, 3), np.float32); out = np.full((h, w, 3), np.nan, np.float32)\n"
+        "threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT)).start()\n"
+        "try:\n"
+        "    sampling.sample(tri_id, inside, bary, tri, jac, subs, tex, 0, 0, 3, 3, out)  # lanczos3, 8x8 sub-samples: slow\n"
+        "    print('finished')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', int(np.isnan(out[-1, -1, 0])))\n")
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
+    assert done.stdout.split() == ["interrupted", "1"], (done.stdout, done.stderr[-2000:])

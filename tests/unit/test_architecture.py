@@ -31,8 +31,8 @@ ROOMS = {
     "pxr": ("read/usd_", "write/usd_", "write/schema.py", "preview/usd_scene.py"),
     "OpenImageIO": ("read/image_", "write/image_"),
     "OpenEXR": ("read/image_", "write/image_"),
-    # the compiled kernels' room: the only place that compiles, and the only importer of numba
-    "numba": ("_kernels/_jit.py",),
+    # nothing compiles at run time (issue 24): no JIT anywhere
+    "numba": (), "llvmlite": (), "pyximport": (),
     "xatlas": ("uv/packing.py",),
     "igl": ("correspond/surface.py", "uv/untangle.py"),
     "mitsuba": ("preview/render.py",),
@@ -270,25 +270,21 @@ def test_the_pipeline_is_short_named_steps():
     assert long == []
 
 
-#: the decorators that make a compiled loop (``_kernels/_jit.py``)
-KERNEL_DECORATORS = {"kernel", "inline", "parallel"}
-
-
 def kernel_room_faults(mods: dict[str, str]) -> list[str]:
-    """Compiled loops outside ``_kernels/``, kernels without a docstring, and imports of the room
-    from anything but itself and ``tolerances`` (it must swap whole, issue 24)."""
+    """The compiled extension called from outside ``_kernels/``, a face of the room without a
+    docstring, and imports of the room from anything but itself and ``tolerances`` (it swaps
+    whole: issue 24)."""
     out = []
     for rel, src in mods.items():
         inside = rel.startswith("_kernels/")
-        for node in ast.walk(ast.parse(src)):
-            if isinstance(node, ast.FunctionDef):
-                names = {d.id if isinstance(d, ast.Name) else getattr(d, "attr", "") for d in node.decorator_list}
-                if names & KERNEL_DECORATORS:
-                    if not inside:
-                        out.append(f"{rel}: kernel {node.name} outside _kernels/")
-                    elif not ast.get_docstring(node):
-                        out.append(f"{rel}: kernel {node.name} has no docstring")
+        tree = ast.parse(src)
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "_native" and not inside:
+                out.append(f"{rel}:{node.lineno} calls _native.{node.attr} outside _kernels/")
         if inside:
+            for node in tree.body:
+                if isinstance(node, ast.FunctionDef) and not node.name.startswith("_") and not ast.get_docstring(node):
+                    out.append(f"{rel}: kernel {node.name} has no docstring")
             for name, line in imports(rel, src):
                 top = name.split(".")[0]
                 if top in mods_tops(mods) and top not in ("_kernels", "tolerances"):
@@ -302,11 +298,13 @@ def mods_tops(mods: dict[str, str]) -> set[str]:
 
 def test_every_compiled_loop_lives_in_the_kernel_room():
     assert kernel_room_faults(modules()) == []
+    src = os.path.join(ROOT, "_kernels", "src")
+    assert sorted(f for f in os.listdir(src) if f.endswith(".cpp")), "the room's C++ sources"
     planted = dict(modules())
-    planted["warp/blend.py"] += "\n\n@parallel\ndef loose(a):\n    pass\n"
-    planted["_kernels/pixels.py"] += "\n\n@kernel\ndef silent(a):\n    pass\n\nfrom ..mesh import triangulate\n"
+    planted["warp/blend.py"] += "\n\nfrom .._kernels import _native\n_native.cross_fade(1, None, None, 0.5, None)\n"
+    planted["_kernels/pixels.py"] += "\n\ndef silent(a):\n    pass\n\nfrom ..mesh import triangulate\n"
     faults = kernel_room_faults(planted)
-    assert any("loose outside" in f for f in faults) and any("silent has no docstring" in f for f in faults)
+    assert any("_native.cross_fade outside" in f for f in faults) and any("silent has no docstring" in f for f in faults)
     assert any("imports mesh" in f for f in faults)
 
 

@@ -5,6 +5,7 @@ import os
 import numpy as np
 import pytest
 from builders import analytic, analytic_image, grid_mesh, similarity
+from conftest import SAMPLES
 from fidelity import bilinear, interior_points, psnr
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -119,22 +120,18 @@ def test_bilinear_beats_the_thesis_nearest_copy():
 def test_the_parallel_raster_equals_one_sequential_pass():
     """Bands run in parallel, each visiting triangles in index order: the result must not
     depend on the thread count (outputs are byte-identical across runs and machines)."""
-    import numba
     from builders import grid_mesh as _grid
 
+    from usdmorph import _kernels
     from usdmorph.raster import rasterize as _rasterize
 
     _p, counts, indices, base = _grid(12, 12)
     tris = triangulate(counts)
     tri = similarity(base, 33.0, 0.9)[indices][tris.corners]
-    before = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
+    with _kernels.threads(1):
         one = _rasterize(tri, 200, 150)
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    with _kernels.threads(7):  # more threads than cores: bands interleave on them
         many = _rasterize(tri, 200, 150)
-    finally:
-        numba.set_num_threads(before)
     for a, b in zip(one, many):
         assert np.array_equal(a, b)
 
@@ -287,24 +284,19 @@ def test_cross_fade_is_the_linear_blend():
     assert cross_fade(a, b, 0.5, out=buf) is buf
 
 
-def test_the_preload_loads_cached_kernels_without_compiling_them(tmp_path):
-    """pipeline's head start: once the room's kernels are loaded from the cache a first run
-    filled, their first call compiles nothing (numba's event API records every compile)."""
+def test_nothing_is_compiled_when_a_morph_runs(tmp_path):
+    """Issue 24: the kernels are compiled when usdmorph is installed. A morph, in a fresh
+    process with an empty, read-only home folder, loads no JIT compiler at all."""
     import subprocess
     import sys
 
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
-    call = ("import numpy as np; from usdmorph._kernels.path import walk_branches as f; "
-            "f(np.arange(2), np.array([-1, 0]), np.ones((2, 3)), np.ones((2, 3)), np.zeros((2, 3)))")
-    subprocess.run([sys.executable, "-c", call], check=True, env=env)  # fills the cache
-    script = ("from numba.core import event; from usdmorph import _kernels; from usdmorph.pipeline import EARLY_KERNELS, LATE_KERNELS; "
-              "_kernels.load_cached(EARLY_KERNELS + LATE_KERNELS)\n"
-              "with event.install_recorder('numba:compile') as rec:\n"
-              f"    {call}\n"
-              "print(len(rec.buffer))")
-    compiles = subprocess.run([sys.executable, "-c", script], check=True, env=env, capture_output=True, text=True).stdout
-    assert int(compiles) == 0
-    # and the recorder sees a compile where the cache has nothing (the check can fail)
-    cold = script.replace("_kernels.load_cached(EARLY_KERNELS + LATE_KERNELS)", "pass")
-    env_cold = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "empty")}
-    assert int(subprocess.run([sys.executable, "-c", cold], check=True, env=env_cold, capture_output=True, text=True).stdout) > 0
+    home = tmp_path / "home"
+    home.mkdir(mode=0o555)
+    code = ("import sys; from usdmorph.cli import main; "
+            f"rc = main({[os.path.join(SAMPLES, 'box_to_sphere', n) for n in ('box.usda', 'sphere.usda')]!r} "
+            f"+ ['-o', {str(tmp_path / 'm.usdc')!r}, '--no-progress', '-q']); "
+            "print(rc, sorted({m.split('.')[0] for m in sys.modules} & {'numba', 'llvmlite', 'cython', 'pyximport'}))")
+    env = {**os.environ, "HOME": str(home), "XDG_CACHE_HOME": str(home / "cache")}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    assert done.stdout.strip() == "0 []", done.stderr[-2000:]
+    assert list(home.iterdir()) == []  # and wrote nothing there

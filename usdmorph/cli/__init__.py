@@ -19,7 +19,7 @@ import sys
 import traceback
 
 from ..errors import ExitCode, UsdMorphError, safe_text
-from ..runtime.lifecycle import Terminated, die_with_parent, main_thread, on_sigterm
+from ..runtime.lifecycle import Terminated, die_with_parent, main_thread, on_sigint, on_sigterm, signals_handled
 from . import batch, morph, preview
 from .common import logging_for
 
@@ -58,7 +58,8 @@ def _run_verb(verb: str, args, logger: logging.Logger, scope: contextlib.ExitSta
         scope.callback(VERBS[verb].early(args))
     for name in getattr(VERBS[verb], "IMPORTS_FIRST", ()):
         importlib.import_module(name)
-    previous = signal.signal(signal.SIGTERM, on_sigterm) if main_thread() else None
+    signals_handled()
+    previous = (signal.signal(signal.SIGTERM, on_sigterm), signal.signal(signal.SIGINT, on_sigint)) if main_thread() else None
     if not die_with_parent():
         print(f"usdmorph: error: terminated; {_UNDONE[verb]}", file=sys.stderr)
         return int(ExitCode.TERMINATED)
@@ -91,7 +92,9 @@ def _run_verb(verb: str, args, logger: logging.Logger, scope: contextlib.ExitSta
         return int(ExitCode.SOFTWARE)
     finally:
         if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+            signal.signal(signal.SIGTERM, previous[0])
+            signal.signal(signal.SIGINT, previous[1])
+        signals_handled()
         for h in logging.getLogger("usdmorph").handlers:
             h.flush()
 

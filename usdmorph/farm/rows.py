@@ -97,8 +97,6 @@ def run_row(row: Row, force: bool = False, retries: int = 0, threads: int = 0, l
     started = time.perf_counter()
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     env[PARENT_ENV] = str(os.getpid())  # the row ends when this process dies (runtime/lifecycle.die_with_parent)
-    if threads:  # numba reads its pool size when it starts
-        env["NUMBA_NUM_THREADS"] = str(threads)
     code, message, report = 0, "", {}
     attempt = 0
     for attempt in range(1, retries + 2):

@@ -17,8 +17,33 @@ class Terminated(BaseException):
     on the way (logging's own handler among them) swallows it before the cleanup runs."""
 
 
+#: the signals the run has been told of and not yet ended by (``raise_pending``)
+_pending: list[int] = []
+
+
 def on_sigterm(signum, frame):  # noqa: ARG001 - the signal handler's signature
+    _pending.append(signal.SIGTERM)
     raise Terminated()
+
+
+def on_sigint(signum, frame):  # noqa: ARG001 - the signal handler's signature
+    _pending.append(signal.SIGINT)
+    raise KeyboardInterrupt()
+
+
+def raise_pending() -> None:
+    """Raise again a signal's exception that something on its way swallowed: Python raises a
+    handler's exception wherever the main thread is, and inside a finaliser, a weakref callback
+    or a library's blanket ``except`` it is printed or dropped, and the run went on (issue 24:
+    a SIGINT at "warping" once ended with the output written and exit 0). Called at every
+    step's start and end; a no-op until a signal came."""
+    if _pending:
+        raise Terminated() if _pending[-1] == signal.SIGTERM else KeyboardInterrupt()
+
+
+def signals_handled() -> None:
+    """The command line has reported the signal (or is starting afresh): nothing is pending."""
+    _pending.clear()
 
 
 def main_thread() -> bool:

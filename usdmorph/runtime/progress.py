@@ -10,6 +10,7 @@ import sys
 import time
 
 from . import console
+from .lifecycle import raise_pending
 
 _bars: list = []  # the innermost bar last
 
@@ -69,6 +70,7 @@ class StepTimer:
 
     @contextlib.contextmanager
     def step(self, name: str, message: str):
+        raise_pending()  # a signal whose exception was swallowed on its way ends the run here
         logging.getLogger("usdmorph").info(message)
         advance(message)
         t0 = time.perf_counter()
@@ -76,3 +78,4 @@ class StepTimer:
             yield
         finally:
             self.times[name] = round(time.perf_counter() - t0, 4)
+        raise_pending()
