@@ -2,10 +2,13 @@
 the package is in pyproject.toml.
 
 Built by ``pip install .`` on the installing machine: it needs a C++17 compiler (g++ 8+ or clang
-7+; Debian's ``g++`` package) and fetches pybind11 into the build environment. The flags keep the
-numerics the kernels were written to: -O3, and no contraction of a * b + c into an FMA
-(-ffp-contract=off), so every machine computes the same bits; no -march=native (a wheel built
-on one node runs on the others)."""
+7+; Debian's ``g++`` package) and fetches pybind11, a header-only build requirement, into the
+build environment. The flags keep the numerics the kernels were written to: -O3, and no
+contraction of a * b + c into an FMA (-ffp-contract=off), so every machine computes the same
+bits; -fno-math-errno and -fno-trapping-math change no result (the kernels read neither errno nor
+the FP flags) and let sqrt and the comparisons compile inline; no -march (a wheel built on one
+node runs on the others; x86-64-v2 and v3 measured no faster).
+"""
 
 import os
 import shutil
@@ -36,7 +39,7 @@ setup(
         "usdmorph._kernels._native",
         [os.path.join("usdmorph", "_kernels", "src", name) for name in SOURCES],
         cxx_std=17,
-        extra_compile_args=["-O3", "-ffp-contract=off"],
+        extra_compile_args=["-O3", "-ffp-contract=off", "-fno-math-errno", "-fno-trapping-math"],
         depends=[os.path.join("usdmorph", "_kernels", "src", name) for name in ("common.hpp", "geometry.hpp", "kernels.hpp")],
     )],
     cmdclass={"build_ext": BuildKernels},

@@ -71,15 +71,15 @@ def test_the_job_digest_is_pinned(samples):
     from usdmorph.write.digest import job_digest
 
     files = [os.path.join(samples, "box_to_sphere", n) for n in ("box.usda", "box.png", "sphere.usda", "sphere.exr")]
-    assert __version__ == "0.4.0"
+    assert __version__ == "0.5.0"
     assert job_digest(files, MorphOptions()) == PINNED_DIGEST
     assert job_digest(files, MorphOptions.from_flat({"threads": 2, "report": "x.json"})) == PINNED_DIGEST
     assert job_digest(files, MorphOptions.from_flat({"uv_blend": 0.25})) != PINNED_DIGEST
 
 
-#: ``job_digest`` of the four files of the box sample at default options, usdmorph 0.4.0
-#: (the same value 0.4.0 computed before the option table, checked when the table landed)
-PINNED_DIGEST = "ffbf9f30de037b1c73c7c1ddf005069686ff0e5297dcbda432f79f2275031406"
+#: ``job_digest`` of the four files of the box sample at default options, usdmorph 0.5.0 (0.4.0's
+#: was ffbf9f30...; only the version in the hash changed: the options' canonical form is as then)
+PINNED_DIGEST = "cc07670245f1eb4ca3e73a86d74245a7573d9e8d5db68f448f3a4e2753597588"
 
 
 def test_threads_below_zero_is_a_usage_error(samples, tmp_path, capsys):

@@ -32,6 +32,14 @@ except ImportError as exc:  # pragma: no cover - an install without its build st
 _local = threading.local()
 
 
+def _c(array):
+    """An input as the kernels read it: C-contiguous (itself when it already is; a copy of a
+    strided view otherwise). Outputs are never copied: the kernels refuse one that is not."""
+    import numpy as np
+
+    return np.ascontiguousarray(array)
+
+
 def thread_count() -> int:
     """The threads the kernels launched from this thread use: the innermost ``threads`` scope's
     count, else the machine's cores."""

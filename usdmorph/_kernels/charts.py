@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _native
+from . import _c, _native
 
 
 def crossings(values, edges, chart, order, count, crossed):
@@ -14,7 +14,7 @@ def crossings(values, edges, chart, order, count, crossed):
     ``values`` (k, 2) float64, their ``chart`` (m,) int64, sorted by chart then smallest x in
     ``order``) that properly cross; ``crossed`` (m,) bool is set for every edge of such a pair."""
     out = np.zeros(count, dtype=np.int64)
-    _native.crossings(values, edges, chart, order, out, crossed)
+    _native.crossings(_c(values), _c(edges), _c(chart), _c(order), out, crossed)
     return out
 
 
@@ -26,13 +26,14 @@ def breadth_first(indptr, indices, seeds, use):
     t = len(use)
     order = np.empty(t, dtype=np.int64)
     parent = np.empty(t, dtype=np.int64)
-    reached = _native.breadth_first(indptr, indices, seeds, use, order, parent)
+    reached = _native.breadth_first(_c(indptr), _c(indices), _c(seeds), _c(use), order, parent)
     return order[:reached].copy(), parent
 
 
 def unwrap_along(gamma, order, parent):
     """Angles ``gamma`` (t,) float64 with whole turns added so that each differs from its
     parent's (in ``breadth_first``'s order) by less than half a turn."""
+    gamma = _c(gamma)
     out = np.empty_like(gamma)
-    _native.unwrap_along(gamma, order, parent, out)
+    _native.unwrap_along(gamma, _c(order), _c(parent), out)
     return out

@@ -5,14 +5,14 @@ J(t) = R(t) S(t), and the lerped edges scattered into the solve's right-hand sid
 from __future__ import annotations
 
 from ..tolerances import PATH_LENGTH_FLOOR, PATH_PLANE_FLOOR, PATH_TURN_FLOOR
-from . import _native, thread_count
+from . import _c, _native, thread_count
 
 
 def walk_branches(order, parent, rotvec, axis, out):
     """In breadth-first order (``charts.breadth_first``: each face after its ``parent``, -1 for
     a root, which keeps its own): each face's rotation vector r + 2 pi k r/|r|, k in -2..2,
     nearest its parent's chosen one, into ``out`` (t, 3)."""
-    _native.walk_branches(order, parent, rotvec, axis, out)
+    _native.walk_branches(_c(order), _c(parent), _c(rotvec), _c(axis), out)
 
 
 def scatter_lerped_edges(jac, edges, len0, len1, t, tail, head, weight, out):
@@ -21,11 +21,12 @@ def scatter_lerped_edges(jac, edges, len0, len1, t, tail, head, weight, out):
     between the ends' (``len0``, ``len1`` (t, 3)): the triangle of those lengths, turned in the
     plane of J e_src to fit it best (2D Procrustes about the centroids). A face whose J e_src
     has no plane (or whose lengths vanish) keeps J e_src."""
-    _native.scatter_lerped_edges(jac, edges, len0, len1, float(t), tail, head, weight, out, PATH_LENGTH_FLOOR,
+    _native.scatter_lerped_edges(_c(jac), _c(edges), _c(len0), _c(len1), float(t), _c(tail), _c(head), _c(weight), out,
+                                 PATH_LENGTH_FLOOR,
                                  PATH_PLANE_FLOOR)
 
 
 def face_jacobians(rotvec, axes, log_sigma, t, out):
     """Per face into ``out`` (t, 3, 3): R(t) by Rodrigues' formula from t * rotvec, S(t) =
     V diag(exp(t log sigma)) V^T (``axes`` V (t, 3, 3), ``log_sigma`` (t, 3)), J = R S."""
-    _native.face_jacobians(thread_count(), rotvec, axes, log_sigma, float(t), out, PATH_TURN_FLOOR)
+    _native.face_jacobians(thread_count(), _c(rotvec), _c(axes), _c(log_sigma), float(t), out, PATH_TURN_FLOOR)

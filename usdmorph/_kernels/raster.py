@@ -6,7 +6,7 @@ same as one sequential pass, whatever the thread count."""
 from __future__ import annotations
 
 from ..tolerances import EDGE_SLACK, PIXEL_AREA, STRICTLY_INSIDE
-from . import _native, thread_count
+from . import _c, _native, thread_count
 
 COVER, RING, COUNT = 0, 1, 2  # what ``sweep`` does to each texel near a triangle
 
@@ -24,5 +24,5 @@ def sweep(mode, tri_px, height, width, pad, radius, inside, tri_id, bary, dist2,
     - ``COUNT``: ``count`` (h, w) int32 += 1 where the centre is strictly inside
       (``STRICTLY_INSIDE``: a centre on a shared edge belongs to neither).
     """
-    _native.sweep(thread_count(), mode, tri_px, height, width, pad, radius, inside, tri_id, bary, dist2, count,
+    _native.sweep(thread_count(), mode, _c(tri_px), height, width, pad, radius, _c(inside), tri_id, bary, dist2, count,
                   EDGE_SLACK, PIXEL_AREA, STRICTLY_INSIDE)

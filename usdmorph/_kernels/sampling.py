@@ -6,7 +6,7 @@ footprint (``src/sampling.cpp``; ``warp/resample.py`` is the face)."""
 from __future__ import annotations
 
 from ..tolerances import LANCZOS_CENTRE, SINGULAR_JACOBIAN
-from . import _native, thread_count
+from . import _c, _native, thread_count
 
 
 def sample(tri_id, inside, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, radius, out, lo=0.0):
@@ -18,7 +18,8 @@ def sample(tri_id, inside, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t,
     the mean of subs x subs sub-samples over the texel's footprint through ``jac`` (t, 2, 2)
     (input texels per output texel). Sharp filters are clamped at ``lo``. Along a row inside one
     triangle (``inside`` (h, w) bool) the point is stepped by the Jacobian's first column."""
-    _native.sample(thread_count(), tri_id, inside, bary, src_tri_st, jac, subs, texture, wrap_s, wrap_t, kind, radius, out,
+    _native.sample(thread_count(), _c(tri_id), _c(inside), _c(bary), _c(src_tri_st), _c(jac), _c(subs), _c(texture), wrap_s,
+                   wrap_t, kind, radius, out,
                    float(lo), LANCZOS_CENTRE)
 
 
@@ -26,5 +27,5 @@ def jacobians(shared_tri_st, input_tri_st, out_w, out_h, in_w, in_h, limit, slac
     """Per triangle, d in_px / d out_px into ``jac`` (t, 2, 2) float64 (zero where the shared
     triangle is flat) and the sub-samples per axis into ``subs`` (t,) int32: its larger singular
     value less ``slack``, rounded up, in [1, ``limit``]."""
-    _native.jacobians(thread_count(), shared_tri_st, input_tri_st, out_w, out_h, in_w, in_h, limit, slack, jac, subs,
+    _native.jacobians(thread_count(), _c(shared_tri_st), _c(input_tri_st), out_w, out_h, in_w, in_h, limit, slack, jac, subs,
                       SINGULAR_JACOBIAN)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..tolerances import PIXEL_AREA, SEAM_EDGE_LENGTH2, SEAM_SLACK
-from . import _native
+from . import _c, _native
 
 
 def continue_across(tri_px, tri_a, tri_b, a, b, chart, inside, tri_id, bary, reach):
@@ -16,6 +16,6 @@ def continue_across(tri_px, tri_a, tri_b, a, b, chart, inside, tri_id, bary, rea
     ``bary``. Sequential over seam edges (ties go to the earlier edge). Returns (h, w) float64:
     each texel's squared distance to its seam, infinity where none took it."""
     best = np.empty(inside.shape)
-    _native.continue_across(tri_px, tri_a, tri_b, a, b, chart, inside, tri_id, bary, float(reach), best,
+    _native.continue_across(_c(tri_px), _c(tri_a), _c(tri_b), _c(a), _c(b), _c(chart), _c(inside), tri_id, bary, float(reach), best,
                             PIXEL_AREA, SEAM_EDGE_LENGTH2, SEAM_SLACK)
     return best

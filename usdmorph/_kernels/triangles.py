@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _native
+from . import _c, _native
 
 
 def signed_areas(t):
     """(t,) signed areas, positive for counter-clockwise corners."""
     out = np.empty(len(t))
-    _native.signed_areas(t, out)
+    _native.signed_areas(_c(t), out)
     return out
 
 
@@ -20,7 +20,7 @@ def degenerate(t, k_area, k_noise):
     """(t,) bool: twice the area at most ``k_area`` times the longest edge squared plus
     ``k_noise`` times the longest edge."""
     out = np.empty(len(t), dtype=np.bool_)
-    _native.degenerate(t, float(k_area), float(k_noise), out)
+    _native.degenerate(_c(t), float(k_area), float(k_noise), out)
     return out
 
 
@@ -30,5 +30,5 @@ def weld(points, st):
     corners sorted by (s, t) (stable), equal neighbours merged into one value; linear time."""
     values = np.empty((len(points), 2))
     corner_index = np.empty(len(points), dtype=np.int64)
-    groups = _native.weld(points, st, values, corner_index)
+    groups = _native.weld(_c(points), _c(st), values, corner_index)
     return values[:groups].copy(), corner_index

@@ -22,20 +22,20 @@
 
 namespace usdmorph {
 
-// A strided view of an n-dimensional array (numpy's data pointer, shape and byte strides).
+// A view of a C-contiguous n-dimensional array (numpy's data pointer and shape): the faces hand
+// the kernels contiguous arrays, so an index is plain arithmetic the compiler can hoist.
 template <typename T, int N>
 struct View {
-    char* data = nullptr;
+    T* data = nullptr;
     std::int64_t shape[N] = {};
-    std::int64_t stride[N] = {};  // bytes
 
     template <typename... I>
     inline T& operator()(I... idx) const {
         static_assert(sizeof...(I) == N, "one index per dimension");
         const std::int64_t ix[N] = {static_cast<std::int64_t>(idx)...};
-        std::int64_t off = 0;
-        for (int d = 0; d < N; ++d) off += ix[d] * stride[d];
-        return *reinterpret_cast<T*>(data + off);
+        std::int64_t off = ix[0];
+        for (int d = 1; d < N; ++d) off = off * shape[d] + ix[d];
+        return data[off];
     }
     inline std::int64_t size(int d) const { return shape[d]; }
 };
@@ -56,27 +56,33 @@ inline auto py_min(A a, B b) -> decltype(a + b) { return (b < a) ? b : a; }
 // int(x) of a float: truncation toward zero, as numba's fptosi.
 inline std::int64_t to_int(double x) { return static_cast<std::int64_t>(x); }
 
-// Runs body(i) for i in [0, n) on up to `threads` threads (the calling one among them), items
-// handed out one at a time in increasing order; `interrupted()` is asked on the calling thread
-// between items, at most every few milliseconds, and stops the loop when it says so (the
-// caller then raises what it found). Each item's work must not depend on another's.
+// Runs body(i) for i in [0, n) on up to `threads` threads (the calling one among them), the
+// items handed out in increasing order in chunks (a few per thread and round, so that a loop of
+// many small items does not contend on the counter); `interrupted()` is asked on the calling
+// thread between chunks, at most every 20 ms, and stops the loop when it says so (the caller
+// then raises what it found). Each item's work must not depend on another's.
 struct Parallel {
     int threads = 1;
     std::function<bool()> interrupted;  // may be empty
 
     template <typename Body>
     bool for_each(std::int64_t n, Body&& body) const {  // false: interrupted
+        if (n <= 0) return true;
+        const int workers = static_cast<int>(std::min<std::int64_t>(std::max(threads, 1), n));
+        // chunks of about 1/16 of a worker's share, at most 64 items: work stays balanced
+        const std::int64_t chunk = std::max<std::int64_t>(1, std::min<std::int64_t>(64, n / (16 * workers)));
         std::atomic<std::int64_t> next{0};
         std::atomic<bool> stop{false};
         auto work = [&](bool caller) {
             auto last = std::chrono::steady_clock::now();
             for (;;) {
                 if (stop.load(std::memory_order_relaxed)) return;
-                const std::int64_t i = next.fetch_add(1, std::memory_order_relaxed);
-                if (i >= n) return;
-                body(i);
+                const std::int64_t first = next.fetch_add(chunk, std::memory_order_relaxed);
+                if (first >= n) return;
+                const std::int64_t end = std::min(first + chunk, n);
+                for (std::int64_t i = first; i < end; ++i) body(i);
                 if (caller && interrupted) {
-                    auto now = std::chrono::steady_clock::now();
+                    const auto now = std::chrono::steady_clock::now();
                     if (now - last > std::chrono::milliseconds(20)) {
                         last = now;
                         if (interrupted()) {
@@ -87,10 +93,9 @@ struct Parallel {
                 }
             }
         };
-        const int helpers = static_cast<int>(std::min<std::int64_t>(std::max(threads, 1), std::max<std::int64_t>(n, 1))) - 1;
         std::vector<std::thread> pool;
-        pool.reserve(helpers);
-        for (int t = 0; t < helpers; ++t) pool.emplace_back(work, false);
+        pool.reserve(workers - 1);
+        for (int t = 1; t < workers; ++t) pool.emplace_back(work, false);
         work(true);
         for (auto& t : pool) t.join();
         return !stop.load();

@@ -25,12 +25,10 @@ View<T, N> view(const py::array& a, const char* name, bool writable) {
     if (a.dtype().kind() != py::dtype::of<T>().kind() || a.itemsize() != static_cast<py::ssize_t>(sizeof(T)))
         throw py::type_error(std::string(name) + ": wrong dtype " + std::string(py::str(a.dtype())));
     if (writable && !a.writeable()) throw py::value_error(std::string(name) + ": the output is read-only");
+    if (!(a.flags() & py::array::c_style)) throw py::type_error(std::string(name) + ": the array must be C-contiguous");
     View<T, N> v;
-    v.data = static_cast<char*>(const_cast<void*>(a.data()));
-    for (int d = 0; d < N; ++d) {
-        v.shape[d] = a.shape(d);
-        v.stride[d] = a.strides(d);
-    }
+    v.data = static_cast<T*>(const_cast<void*>(a.data()));
+    for (int d = 0; d < N; ++d) v.shape[d] = a.shape(d);
     return v;
 }
 

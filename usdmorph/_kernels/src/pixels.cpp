@@ -7,11 +7,12 @@
 namespace usdmorph {
 
 bool cross_fade(const Parallel& par, const View<float, 3>& a, const View<float, 3>& b, double w, const View<float, 3>& out) {
-    const std::int64_t h = a.size(0), wd = a.size(1), ch = a.size(2);
+    const std::int64_t h = a.size(0), n = a.size(1) * a.size(2);
     return par.for_each(h, [&](std::int64_t y) {
-        for (std::int64_t x = 0; x < wd; ++x)
-            for (std::int64_t c = 0; c < ch; ++c)
-                out(y, x, c) = static_cast<float>((1.0 - w) * a(y, x, c) + w * b(y, x, c));
+        const float* pa = a.data + y * n;
+        const float* pb = b.data + y * n;
+        float* o = out.data + y * n;
+        for (std::int64_t i = 0; i < n; ++i) o[i] = static_cast<float>((1.0 - w) * pa[i] + w * pb[i]);
     });
 }
 
@@ -49,9 +50,14 @@ static inline std::uint16_t half_bits_clamped(std::uint32_t bits) {
 bool to_half(const Parallel& par, const View<std::uint32_t, 3>& bits, const View<std::uint16_t, 3>& out, bool clamp) {
     const std::int64_t h = bits.size(0), w = bits.size(1), c = bits.size(2);
     return par.for_each(h, [&](std::int64_t y) {
-        for (std::int64_t x = 0; x < w; ++x)
-            for (std::int64_t k = 0; k < c; ++k)
-                out(k, y, x) = clamp ? half_bits_clamped(bits(y, x, k)) : half_bits(bits(y, x, k));
+        const std::uint32_t* in = bits.data + y * w * c;
+        for (std::int64_t k = 0; k < c; ++k) {  // plane by plane: each output row written in order
+            std::uint16_t* o = out.data + (k * h + y) * w;
+            if (clamp)
+                for (std::int64_t x = 0; x < w; ++x) o[x] = half_bits_clamped(in[x * c + k]);
+            else
+                for (std::int64_t x = 0; x < w; ++x) o[x] = half_bits(in[x * c + k]);
+        }
     });
 }
 
@@ -59,13 +65,17 @@ bool blend_to_half(const Parallel& par, const View<float, 3>& a, const View<floa
                    const View<std::uint16_t, 3>& out) {
     const std::int64_t h = a.size(0), w = a.size(1), c = a.size(2);
     return par.for_each(h, [&](std::int64_t y) {
-        for (std::int64_t x = 0; x < w; ++x)
-            for (std::int64_t k = 0; k < c; ++k) {
-                const float v = static_cast<float>((1.0 - weight) * a(y, x, k) + weight * b(y, x, k));
+        const float* pa = a.data + y * w * c;
+        const float* pb = b.data + y * w * c;
+        for (std::int64_t k = 0; k < c; ++k) {
+            std::uint16_t* o = out.data + (k * h + y) * w;
+            for (std::int64_t x = 0; x < w; ++x) {
+                const float v = static_cast<float>((1.0 - weight) * pa[x * c + k] + weight * pb[x * c + k]);
                 std::uint32_t u;
                 std::memcpy(&u, &v, sizeof u);
-                out(k, y, x) = half_bits_clamped(u);
+                o[x] = half_bits_clamped(u);
             }
+        }
     });
 }
 

@@ -36,10 +36,11 @@ static void bin_bands(const View<double, 3>& tri_px, std::int64_t height, double
 static inline double min3(double a, double b, double c) { return py_min(py_min(a, b), c); }
 static inline double max3(double a, double b, double c) { return py_max(py_max(a, b), c); }
 
-bool sweep(const Parallel& par, int mode, const View<double, 3>& tri_px, std::int64_t height, std::int64_t width, double pad,
-           double radius, const View<bool, 2>& inside, const View<std::int32_t, 2>& tri_id, const View<float, 3>& bary,
-           const View<float, 2>& dist2, const View<std::int32_t, 2>& count, double edge_slack, double pixel_area,
-           double strictly_inside) {
+template <int mode>  // 0 cover, 1 ring, 2 count: one loop, compiled once for each
+static bool sweep_as(const Parallel& par, const View<double, 3>& tri_px, std::int64_t height, std::int64_t width, double pad,
+                     double radius, const View<bool, 2>& inside, const View<std::int32_t, 2>& tri_id, const View<float, 3>& bary,
+                     const View<float, 2>& dist2, const View<std::int32_t, 2>& count, double edge_slack, double pixel_area,
+                     double strictly_inside) {
     std::vector<std::int64_t> start, order;
     bin_bands(tri_px, height, pad, start, order);
     const std::int64_t bands = (height + BAND - 1) / BAND;
@@ -60,20 +61,24 @@ bool sweep(const Parallel& par, int mode, const View<double, 3>& tri_px, std::in
             if (!(ymin <= ymax && xmin <= xmax && std::fabs(area) >= pixel_area)) continue;
             const double inv = 1.0 / area;
             for (std::int64_t y = ymin; y <= ymax; ++y) {
+                // the rows this mode writes (count mode gets dummies for them: never touched)
+                std::int32_t* id_row = mode == 2 ? nullptr : tri_id.data + y * tri_id.shape[1];
+                float* bary_row = mode == 2 ? nullptr : bary.data + y * bary.shape[1] * 3;
+                const double fy = static_cast<double>(y);
                 for (std::int64_t x = xmin; x <= xmax; ++x) {
-                    const double fx = static_cast<double>(x), fy = static_cast<double>(y);
-                    if (mode == 0) {  // cover
-                        if (tri_id(y, x) >= 0) continue;
+                    const double fx = static_cast<double>(x);
+                    if constexpr (mode == 0) {  // cover
+                        if (id_row[x] >= 0) continue;
                         double l0, l1, l2;
                         barycentric(fx, fy, x0, y0, x1, y1, x2, y2, inv, l0, l1, l2);
                         if (l0 >= -edge_slack && l1 >= -edge_slack && l2 >= -edge_slack) {
-                            tri_id(y, x) = static_cast<std::int32_t>(k);
-                            bary(y, x, 0) = static_cast<float>(l0);
-                            bary(y, x, 1) = static_cast<float>(l1);
-                            bary(y, x, 2) = static_cast<float>(l2);
+                            id_row[x] = static_cast<std::int32_t>(k);
+                            bary_row[3 * x] = static_cast<float>(l0);
+                            bary_row[3 * x + 1] = static_cast<float>(l1);
+                            bary_row[3 * x + 2] = static_cast<float>(l2);
                         }
-                    } else if (mode == 1) {  // ring
-                        if (inside(y, x)) continue;
+                    } else if constexpr (mode == 1) {  // ring
+                        if (inside.data[y * inside.shape[1] + x]) continue;
                         double u01, u12, u20;
                         const double d01 = closest_on_segment(fx, fy, x0, y0, x1, y1, u01);
                         const double d12 = closest_on_segment(fx, fy, x1, y1, x2, y2, u12);
@@ -81,22 +86,37 @@ bool sweep(const Parallel& par, int mode, const View<double, 3>& tri_px, std::in
                         double d = d01, b0 = 1.0 - u01, b1 = u01, b2 = 0.0;
                         if (d12 < d) { d = d12; b0 = 0.0; b1 = 1.0 - u12; b2 = u12; }
                         if (d20 < d) { d = d20; b0 = u20; b1 = 0.0; b2 = 1.0 - u20; }
-                        if (d <= r2 && d < static_cast<double>(dist2(y, x))) {
-                            dist2(y, x) = static_cast<float>(d);
-                            tri_id(y, x) = static_cast<std::int32_t>(k);
-                            bary(y, x, 0) = static_cast<float>(b0);
-                            bary(y, x, 1) = static_cast<float>(b1);
-                            bary(y, x, 2) = static_cast<float>(b2);
+                        float& best = dist2.data[y * dist2.shape[1] + x];
+                        if (d <= r2 && d < static_cast<double>(best)) {
+                            best = static_cast<float>(d);
+                            id_row[x] = static_cast<std::int32_t>(k);
+                            bary_row[3 * x] = static_cast<float>(b0);
+                            bary_row[3 * x + 1] = static_cast<float>(b1);
+                            bary_row[3 * x + 2] = static_cast<float>(b2);
                         }
                     } else {  // count
                         double l0, l1, l2;
                         barycentric(fx, fy, x0, y0, x1, y1, x2, y2, inv, l0, l1, l2);
-                        if (l0 > strictly_inside && l1 > strictly_inside && l2 > strictly_inside) count(y, x) += 1;
+                        if (l0 > strictly_inside && l1 > strictly_inside && l2 > strictly_inside) count.data[y * count.shape[1] + x] += 1;
                     }
                 }
             }
         }
     });
+}
+
+bool sweep(const Parallel& par, int mode, const View<double, 3>& tri_px, std::int64_t height, std::int64_t width, double pad,
+           double radius, const View<bool, 2>& inside, const View<std::int32_t, 2>& tri_id, const View<float, 3>& bary,
+           const View<float, 2>& dist2, const View<std::int32_t, 2>& count, double edge_slack, double pixel_area,
+           double strictly_inside) {
+    if (mode == 0)
+        return sweep_as<0>(par, tri_px, height, width, pad, radius, inside, tri_id, bary, dist2, count, edge_slack, pixel_area,
+                           strictly_inside);
+    if (mode == 1)
+        return sweep_as<1>(par, tri_px, height, width, pad, radius, inside, tri_id, bary, dist2, count, edge_slack, pixel_area,
+                           strictly_inside);
+    return sweep_as<2>(par, tri_px, height, width, pad, radius, inside, tri_id, bary, dist2, count, edge_slack, pixel_area,
+                       strictly_inside);
 }
 
 }  // namespace usdmorph

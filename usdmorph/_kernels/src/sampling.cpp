@@ -110,10 +110,9 @@ static inline void lookup(const Texture& tex, double px, double py, std::int64_t
     }
 }
 
-// The bilinear value at continuous pixel (px, py) into out[y, x].
-static inline void bilinear_into(const Texture& tex, double px, double py, std::int64_t wrap_s, std::int64_t wrap_t,
-                                 const View<float, 3>& out, std::int64_t y, std::int64_t x) {
-    const auto& t = tex.t;
+// The bilinear value at continuous pixel (px, py) into `o` (ch floats: out[y, x]).
+static inline void bilinear_into(const Texture& tex, double px, double py, std::int64_t wrap_s, std::int64_t wrap_t, float* o) {
+    const float* base = tex.t.data;
     const std::int64_t th = tex.th, tw = tex.tw, ch = tex.ch;
     const double fx = std::floor(px);
     const double fy = std::floor(py);
@@ -122,10 +121,12 @@ static inline void bilinear_into(const Texture& tex, double px, double py, std::
     const std::int64_t x0 = to_int(fx);
     const std::int64_t y0 = to_int(fy);
     if (x0 >= 0 && y0 >= 0 && x0 + 1 < tw && y0 + 1 < th) {
+        const float* r0 = base + (y0 * tw + x0) * ch;  // texels (x0, y0) and (x0 + 1, y0)
+        const float* r1 = r0 + tw * ch;  // the row below
         for (std::int64_t c = 0; c < ch; ++c) {
-            const double top = t(y0, x0, c) + ax * static_cast<float>(t(y0, x0 + 1, c) - t(y0, x0, c));
-            const double bot = t(y0 + 1, x0, c) + ax * static_cast<float>(t(y0 + 1, x0 + 1, c) - t(y0 + 1, x0, c));
-            out(y, x, c) = static_cast<float>(top + ay * (bot - top));
+            const double top = r0[c] + ax * static_cast<float>(r0[ch + c] - r0[c]);
+            const double bot = r1[c] + ax * static_cast<float>(r1[ch + c] - r1[c]);
+            o[c] = static_cast<float>(top + ay * (bot - top));
         }
         return;
     }
@@ -135,20 +136,19 @@ static inline void bilinear_into(const Texture& tex, double px, double py, std::
     const std::int64_t yb = wrap(y0 + 1, th, wrap_t);
     for (std::int64_t c = 0; c < ch; ++c) {
         // numba unified each value's type with the 0.0 of its other branch: float64
-        const double v00 = (xa >= 0 && ya >= 0) ? static_cast<double>(t(ya, xa, c)) : 0.0;
-        const double v01 = (xb >= 0 && ya >= 0) ? static_cast<double>(t(ya, xb, c)) : 0.0;
-        const double v10 = (xa >= 0 && yb >= 0) ? static_cast<double>(t(yb, xa, c)) : 0.0;
-        const double v11 = (xb >= 0 && yb >= 0) ? static_cast<double>(t(yb, xb, c)) : 0.0;
+        const double v00 = (xa >= 0 && ya >= 0) ? static_cast<double>(base[(ya * tw + xa) * ch + c]) : 0.0;
+        const double v01 = (xb >= 0 && ya >= 0) ? static_cast<double>(base[(ya * tw + xb) * ch + c]) : 0.0;
+        const double v10 = (xa >= 0 && yb >= 0) ? static_cast<double>(base[(yb * tw + xa) * ch + c]) : 0.0;
+        const double v11 = (xb >= 0 && yb >= 0) ? static_cast<double>(base[(yb * tw + xb) * ch + c]) : 0.0;
         const double top = v00 + ax * (v01 - v00);
         const double bot = v10 + ax * (v11 - v10);
-        out(y, x, c) = static_cast<float>(top + ay * (bot - top));
+        o[c] = static_cast<float>(top + ay * (bot - top));
     }
 }
 
-// Catmull-Rom at (px, py) into out[y, x], clamped at lo, when all 4 x 4 taps lie inside.
-static inline bool bicubic_into(const Texture& tex, double px, double py, const View<float, 3>& out, std::int64_t y,
-                                std::int64_t x, double lo) {
-    const auto& t = tex.t;
+// Catmull-Rom at (px, py) into `o` (out[y, x]), clamped at lo, when all 4 x 4 taps lie inside.
+static inline bool bicubic_into(const Texture& tex, double px, double py, float* o, double lo) {
+    const float* base = tex.t.data;
     const std::int64_t th = tex.th, tw = tex.tw, ch = tex.ch;
     const double fx = std::floor(px);
     const double fy = std::floor(py);
@@ -166,11 +166,15 @@ static inline bool bicubic_into(const Texture& tex, double px, double py, const 
     const double b1 = 0.5 * (3.0 * v3 - 5.0 * v2 + 2.0);
     const double b2 = 0.5 * (-3.0 * v3 + 4.0 * v2 + v);
     const double b3 = 0.5 * (v3 - v2);
+    const std::int64_t row = tw * ch;
+    const float* p0 = base + (y0 * tw + x0) * ch;
     for (std::int64_t c = 0; c < ch; ++c) {
         double r[4];
-        for (int j = 0; j < 4; ++j)
-            r[j] = a0 * t(y0 + j, x0, c) + a1 * t(y0 + j, x0 + 1, c) + a2 * t(y0 + j, x0 + 2, c) + a3 * t(y0 + j, x0 + 3, c);
-        out(y, x, c) = static_cast<float>(py_max(b0 * r[0] + b1 * r[1] + b2 * r[2] + b3 * r[3], lo));
+        for (int j = 0; j < 4; ++j) {
+            const float* p = p0 + j * row + c;
+            r[j] = a0 * p[0] + a1 * p[ch] + a2 * p[2 * ch] + a3 * p[3 * ch];
+        }
+        o[c] = static_cast<float>(py_max(b0 * r[0] + b1 * r[1] + b2 * r[2] + b3 * r[3], lo));
     }
     return true;
 }
@@ -188,30 +192,37 @@ bool sample(const Parallel& par, const View<std::int32_t, 2>& tri_id, const View
         double wx[8] = {0}, wy[8] = {0};
         std::int64_t last = -1;
         double px = 0.0, py = 0.0;
+        const std::int32_t* id_row = tri_id.data + y * w;
+        const bool* in_row = inside.data + y * w;
+        const float* bary_row = bary.data + y * w * 3;
+        float* out_row = out.data + y * w * ch;
+        const double* J = jac.data;  // (t, 2, 2)
+        const double* S = src_tri_st.data;  // (t, 3, 2)
         for (std::int64_t x = 0; x < w; ++x) {
-            const std::int64_t k = tri_id(y, x);
+            const std::int64_t k = id_row[x];
             if (k < 0) {
                 last = -1;
                 continue;
             }
-            if (k == last && inside(y, x)) {
-                px += jac(k, 0, 0);
-                py += jac(k, 1, 0);
+            if (k == last && in_row[x]) {
+                px += J[4 * k];
+                py += J[4 * k + 2];
             } else {
-                const double s = (bary(y, x, 0) * src_tri_st(k, 0, 0) + bary(y, x, 1) * src_tri_st(k, 1, 0)
-                                  + bary(y, x, 2) * src_tri_st(k, 2, 0));
-                const double t = (bary(y, x, 0) * src_tri_st(k, 0, 1) + bary(y, x, 1) * src_tri_st(k, 1, 1)
-                                  + bary(y, x, 2) * src_tri_st(k, 2, 1));
+                const float* l = bary_row + 3 * x;
+                const double* c = S + 6 * k;
+                const double s = (l[0] * c[0] + l[1] * c[2] + l[2] * c[4]);
+                const double t = (l[0] * c[1] + l[1] * c[3] + l[2] * c[5]);
                 px = s * tw - 0.5;
                 py = (1.0 - t) * th - 0.5;
-                last = (inside(y, x) && (jac(k, 0, 0) != 0.0 || jac(k, 1, 0) != 0.0)) ? k : -1;
+                last = (in_row[x] && (J[4 * k] != 0.0 || J[4 * k + 2] != 0.0)) ? k : -1;
             }
-            const std::int64_t n = subs(k);
+            const std::int64_t n = subs.data[k];
+            float* o = out_row + x * ch;
             if (n <= 1 && kind == 1) {
-                bilinear_into(tex, px, py, wrap_s, wrap_t, out, y, x);
+                bilinear_into(tex, px, py, wrap_s, wrap_t, o);
                 continue;
             }
-            if (n <= 1 && kind == 2 && bicubic_into(tex, px, py, out, y, x, lo)) continue;
+            if (n <= 1 && kind == 2 && bicubic_into(tex, px, py, o, lo)) continue;
             for (std::int64_t cc = 0; cc < ch; ++cc) acc[cc] = 0.0;
             if (n <= 1) {
                 lookup(tex, px, py, kind, radius, wrap_s, wrap_t, acc.data(), wx, wy, lanczos_centre);
