@@ -115,6 +115,7 @@ class MeshData:
     material: tuple[MaterialInput, ...] = ()  # the surface's other inputs that are authored
     transform: tuple = ()  # the local-to-world 4x4 (USD's row-vector convention) applied; () for none
     transform_time: str = ""  # when it was read ("default", "1", "1 (first time sample)")
+    variants: tuple = ()  # ((set, name), ...) the variant selections in force on the mesh and its ancestors
 
 
 @dataclass(frozen=True)

@@ -79,6 +79,7 @@ class Spec:
     per_row: bool = True  # a batch manifest row may set it
     path: bool = False  # a path: a manifest makes it absolute against its folder
     required: bool = False
+    repeat: bool = False  # the flag may be given again and again (argparse's append)
 
 
 def option(default: Any = None, **spec) -> Any:
@@ -117,7 +118,7 @@ class Option:
         if self.spec.parse is not None and value is not None:
             return self.spec.parse(value, self.flag)
         if value is None:
-            return None
+            return self.default if self.spec.repeat else None  # a repeatable flag not given: none of it
         try:
             if self.type == "bool":
                 return bool(value)
@@ -180,6 +181,39 @@ def parse_times(value, flag: str = "--times") -> tuple[float, ...]:
     return times
 
 
+def parse_variants(value, flag: str = "--variant") -> tuple[tuple[str, str], ...]:
+    """Variant selections as ((set, name), ...), in the order given: from 'SET=NAME', several
+    of them separated by commas, a list of such strings (a repeated flag, a manifest's list)
+    or a mapping {set: name}. A set named twice keeps its last name."""
+    if isinstance(value, Mapping):
+        items = [f"{k}={v}" for k, v in value.items()]
+    elif isinstance(value, str):
+        items = [value]
+    elif isinstance(value, (list, tuple)):
+        items = [v if isinstance(v, str) else "=".join(map(str, v)) for v in value]
+    else:
+        raise UsageError(f"{flag} {value!r} is not SET=NAME; write it like {flag} modelVariant=Fancy.")
+    out: dict[str, str] = {}
+    for item in items:
+        for part in (p.strip() for p in item.split(",")):
+            if not part:
+                continue
+            name, sep, choice = (t.strip() for t in part.partition("="))
+            if not sep or not name or not choice:
+                raise UsageError(f"{flag} {part!r} is not SET=NAME; write it like {flag} modelVariant=Fancy.")
+            out.pop(name, None)
+            out[name] = choice
+    return tuple(out.items())
+
+
+def variants_for(o, role: str) -> tuple[tuple[str, str], ...]:
+    """The selections one side reads under: ``--variant`` for both, then the side's own
+    (``--source-variant`` / ``--target-variant``), which win for a set both name."""
+    both = dict(o.variant)
+    both.update(dict(o.source_variant if role == "source" else o.target_variant))
+    return tuple(both.items())
+
+
 # --- morph: five groups --------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -201,6 +235,17 @@ class ReadOptions:
                                            help="decode the source texture as this (default: auto)")
     target_colorspace: str | None = option(None, choices=COLORSPACES, digest=True,
                                            help="decode the target texture as this")
+    # hashed only when set, so that outputs made before variants could be chosen stay current
+    variant: tuple = option((), metavar="SET=NAME", digest=True, repeat=True, parse=parse_variants,
+                            digest_if=lambda o: bool(o.read.variant),
+                            help="select variant NAME of variant set SET on both inputs (repeatable; the set is looked "
+                            "for on the default prim, then below it; default: the layer's own selections)")
+    source_variant: tuple = option((), metavar="SET=NAME", digest=True, repeat=True, parse=parse_variants,
+                                   digest_if=lambda o: bool(o.read.source_variant),
+                                   help="select a variant on the source only (repeatable; wins over --variant)")
+    target_variant: tuple = option((), metavar="SET=NAME", digest=True, repeat=True, parse=parse_variants,
+                                   digest_if=lambda o: bool(o.read.target_variant),
+                                   help="select a variant on the target only (repeatable; wins over --variant)")
 
 
 @dataclass(frozen=True)
@@ -559,6 +604,9 @@ def add_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup, table
                 kw["metavar"] = s.metavar
             if s.required:
                 kw["required"] = True
+            if s.repeat:
+                kw["action"] = "append"
+                kw["default"] = None
             parser.add_argument(*s.flags, o.flag, **kw)
 
 
@@ -674,5 +722,9 @@ def row_arguments(record: Mapping[str, Any], absolute: Callable[[Any], str], whe
             continue  # an empty cell: the default
         if key == "frames" and isinstance(value, list) and len(value) == 2:
             value = f"{value[0]}:{value[1]}"
+        if o.spec.repeat:  # a list (JSON) or one cell of comma-separated values (CSV)
+            for item in value if isinstance(value, list) else [value]:
+                args += [flag, str(item)]
+            continue
         args += [flag, absolute(value) if o.spec.path else str(value)]
     return args

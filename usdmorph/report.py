@@ -62,6 +62,7 @@ def describe_input(mesh: MeshData, image: Image) -> dict:
         "frame_conversion": mesh.conversion or "none",
         "transform": [list(row) for row in mesh.transform] if mesh.transform else "identity",
         "transform_time": mesh.transform_time,
+        "variants": {name: choice for name, choice in mesh.variants},
         "texture": {
             "file": mesh.texture.name if mesh.texture else image.path,
             "found_on": mesh.texture.origin if mesh.texture else "",

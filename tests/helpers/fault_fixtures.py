@@ -223,7 +223,7 @@ def cases() -> list[Case]:
     add(Case("metersPerUnit zero", _source_case(lambda s: _edit(s, "metersPerUnit = 1", "metersPerUnit = 0"), ["metersPerUnit 0"]), 65))
     add(Case("upAxis X", _source_case(lambda s: _edit(s, 'upAxis = "Y"', 'upAxis = "X"'), ["upAxis"]), 65))
     # --- UVs (V) ---------------------------------------------------------------------------
-    add(Case("V1 no st", _source_case(_rename_st, ["</Box/Mesh>", "no primvars:st", "UVMap", "--uv-primvar"]), 65))
+    add(Case("V1 no st", _source_case(_rename_st, ["</Box/Mesh>", "no primvars:st", "UVMap, UVMap2", "--uv-primvar"]), 65))
     add(Case("V1 named primvar missing", lambda d: ([*_box(d), "-o", _out(d), "--uv-primvar", "uv2"], ["box.usda", "</Box/Mesh>", "no primvars:uv2"]), 65))
     add(Case("V3 constant UVs", _source_case(lambda s: _edit(s, 'interpolation = "faceVarying"', 'interpolation = "constant"'), ["</Box/Mesh>", "'constant'"]), 65))
     add(Case("V3 uniform UVs", _source_case(lambda s: _edit(s, 'interpolation = "faceVarying"', 'interpolation = "uniform"'), ["</Box/Mesh>", "'uniform'"]), 65))
@@ -298,7 +298,10 @@ def _put_texture_in_output(d):
 
 
 def _rename_st(s):
-    _edit(s, "texCoord2f[] primvars:st =", "texCoord2f[] primvars:UVMap =")
+    """No st and two other UV sets (UVMap, UVMap2): which to read is the user's to say (with a
+    single one, it is read: issue 25)."""
+    _edit(s, "texCoord2f[] primvars:st =", 'texCoord2f[] primvars:UVMap2 = [(0, 0)] (\n            interpolation = "constant"\n'
+          '        )\n        texCoord2f[] primvars:UVMap =')
     _edit(s, "int[] primvars:st:indices", "int[] primvars:UVMap:indices")
 
 

@@ -6,6 +6,7 @@ import zipfile
 import numpy as np
 import pytest
 from builders import analytic, analytic_image, disc_mesh_pair, grid_mesh, similarity, write_mesh_layer, write_texture
+from conftest import SAMPLES
 from fidelity import bilinear, interior_points, psnr
 from pxr import Usd, UsdGeom, UsdUtils
 
@@ -464,3 +465,24 @@ def test_lines_logged_while_decoders_catch_and_let_go_keep_their_order_and_never
     stream.close()
     lines = log_path.read_text().split()
     assert [ln for ln in lines if ln.isdigit()] == [str(k) for k in range(LINES)] and lines[-1] == "last"
+
+
+def test_a_mesh_whose_only_uv_set_is_not_st_is_read_through_it(tmp_path, caplog):
+    """Issue 25: no primvars:st and one 2D texcoord primvar (Maya's map1, the car kit's): that
+    one is read, said in the log, and the morph is the one st would give."""
+    import shutil
+
+    folder = tmp_path / "in"
+    shutil.copytree(os.path.join(SAMPLES, "box_to_sphere"), folder)
+    box = folder / "box.usda"
+    text = box.read_text()
+    box.write_text(text.replace("primvars:st", "primvars:map1").replace('"st"', '"map1"'))
+    plain = usdmorph.morph(os.path.join(SAMPLES, "box_to_sphere", "box.usda"), str(folder / "sphere.usda"),
+                           str(tmp_path / "plain" / "m.usdc"))
+    with caplog.at_level("WARNING", logger="usdmorph"):
+        renamed = usdmorph.morph(str(box), str(folder / "sphere.usda"), str(tmp_path / "map1" / "m.usdc"))
+    assert any("no primvars:st; its only UV set, primvars:map1, is read instead" in m for m in caplog.messages)
+    assert renamed.report["source"]["uv_primvar"] == "map1"
+    np.testing.assert_array_equal(renamed.shared_uv.values, plain.shared_uv.values)
+    np.testing.assert_array_equal(image_read.read_texture(renamed.textures[0]).pixels,
+                                  image_read.read_texture(plain.textures[0]).pixels)

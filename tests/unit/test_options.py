@@ -57,7 +57,8 @@ def test_the_digest_fields_are_the_result_shaping_options():
     fields = MorphOptions().digest_fields()
     assert "threads" not in fields and "report" not in fields and "source_texture" not in fields
     assert fields["frames"] == [1.0, 48.0]
-    assert set(fields) == {o.name for o in options.MORPH_OPTIONS if o.spec.digest} - {"interpolation", "path_tolerance", "encoding", "correspondence"}
+    assert set(fields) == {o.name for o in options.MORPH_OPTIONS if o.spec.digest} - {
+        "interpolation", "path_tolerance", "encoding", "correspondence", "variant", "source_variant", "target_variant"}
     # the path's options shape the result only off the linear path: hashed only there
     arap = MorphOptions.from_flat({"interpolation": "arap"}).digest_fields()
     assert arap["interpolation"] == "arap" and arap["path_tolerance"] == 1e-4

@@ -8,6 +8,7 @@ import os
 
 from ..errors import UsdMorphError, quote_path
 from ..model import MeshData
+from ..options import variants_for
 from ..runtime.isolate import Child, read_budget, run_isolated
 
 log = logging.getLogger("usdmorph")
@@ -47,7 +48,8 @@ def read_meshes(source: str, target: str, read, run, scratch: str) -> tuple[Mesh
     kwargs = dict(source=source, target=target, source_prim=read.source_prim, target_prim=read.target_prim,
                   time=read.time, uv_primvar=read.uv_primvar, source_texture=read.source_texture,
                   target_texture=read.target_texture, source_colorspace=read.source_colorspace,
-                  target_colorspace=read.target_colorspace, scratch=scratch)
+                  target_colorspace=read.target_colorspace, scratch=scratch,
+                  source_variants=variants_for(read, "source"), target_variants=variants_for(read, "target"))
     ahead = _take_ahead()
     if not run.isolate:
         if ahead is not None:
@@ -76,7 +78,8 @@ def _read_isolated(kwargs: dict, timeout: float, memory_mb: int | None, ahead: C
         if same or not getattr(exc, "child_failure", False):
             raise
         first = exc
-    probe = dict(kwargs, target=source, target_prim=kwargs["source_prim"], target_texture=kwargs["source_texture"])
+    probe = dict(kwargs, target=source, target_prim=kwargs["source_prim"], target_texture=kwargs["source_texture"],
+                 target_variants=kwargs.get("source_variants", ()))
     try:
         run_isolated(*READER, probe, what="reading", path=source, timeout=timeout, memory_mb=memory_mb)
     except UsdMorphError as exc:

@@ -9,7 +9,7 @@ import dataclasses
 import os
 
 import numpy as np
-from pxr import Ar, Sdf, Usd, UsdShade
+from pxr import Ar, Sdf, Usd, UsdGeom, UsdShade
 
 from ..errors import InputError, InputNotFoundError, quote_path
 from ..model import SURFACE_INPUTS, MaterialInput, TextureRef
@@ -230,23 +230,92 @@ def _udim_tiles(attr: Usd.Attribute, authored: str, origin: str, where: str) -> 
     return template, tuple(tiles)
 
 
-def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = None) -> TextureRef:
+#: the shaders that read a primvar as a colour (UsdPreviewSurface's reader, MaterialX's geompropvalue)
+_PRIMVAR_READERS = ("UsdPrimvarReader_float3", "ND_geompropvalue_color3", "ND_geompropvalue_vector3")
+
+#: UsdPreviewSurface's diffuseColor when none is authored, and MaterialX surfaces' base_color
+_DIFFUSE_DEFAULT = (0.18, 0.18, 0.18)
+_MTLX_BASE_DEFAULT = (0.8, 0.8, 0.8)
+
+
+def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = None, bake=None) -> TextureRef:
     """The colour texture of the material bound to ``prim``: UsdPreviewSurface
-    ``inputs:diffuseColor`` <- UsdUVTexture ``inputs:file``."""
+    ``inputs:diffuseColor`` <- UsdUVTexture ``inputs:file``. A colour no texture holds is baked
+    into one (``read/image_bake``) when ``bake`` = (corner st (c, 2), face counts, time code)
+    and ``scratch`` are given: a constant (authored, else the shader's default) or a primvar
+    read by a ``UsdPrimvarReader_float3`` (``displayColor``), of any interpolation."""
     flag = f"--{role}-texture"
     surface = _surface_of(prim, where, flag)
     colour = surface.own_name("diffuseColor")
     tex, _output = _uv_texture(surface, "diffuseColor", where)
+    kind = tex.GetIdAttr().Get() if tex else None
+    if (tex is None or kind in _PRIMVAR_READERS) and bake is not None and scratch:
+        return _baked_colour(prim, surface, tex, where, role, scratch, bake)
     if tex is None:
         raise InputError(f"<{surface.GetPath()}.inputs:{colour}> of mesh {where} is not textured; pass {flag} FILE.")
-    if not tex or tex.GetIdAttr().Get() not in _TEXTURE_IDS:
-        raise InputError(f"<{surface.GetPath()}.inputs:{colour}> of mesh {where} is not fed by a UsdUVTexture "
-                         f"or a MaterialX image; pass {flag} FILE.")
+    if not tex or kind not in _TEXTURE_IDS:
+        raise InputError(f"<{surface.GetPath()}.inputs:{colour}> of mesh {where} is not fed by a UsdUVTexture, "
+                         f"a MaterialX image, a constant or a primvar reader; pass {flag} FILE.")
     ref = _texture_ref(tex, where, flag, scratch)
     # the material's opacity comes from this texture's alpha: the morph's opacity will too
     opacity_tex, output = _uv_texture(surface, "opacity", where)
     from_alpha = opacity_tex is not None and opacity_tex.GetPrim() == tex.GetPrim() and output == "a"
     return dataclasses.replace(ref, opacity_from_alpha=from_alpha, weight=surface.weight("diffuseColor", where))
+
+
+def _baked_colour(prim: Usd.Prim, surface: Surface, reader, where: str, role: str, scratch: str, bake) -> TextureRef:
+    """The TextureRef of the colour baked into ``scratch``: ``reader`` None for the input's
+    constant, else the primvar reader's primvar over the mesh's UV map."""
+    from .image_bake import bake_constant, bake_corners
+
+    corner_st, face_counts, time = bake
+    name = surface.own_name("diffuseColor")
+    origin = f"<{surface.GetPath()}.inputs:{name}>"
+    folder = os.path.join(scratch, f"baked-{role}")
+    layer = prim.GetStage().GetRootLayer().realPath
+    if reader is None:
+        inp = surface.input("diffuseColor")
+        value = inp.Get() if inp is not None and inp.GetAttr().HasAuthoredValue() else None
+        if value is None:  # the shader's own default: standard_surface's and open_pbr's base_color is 0.8
+            value = _MTLX_BASE_DEFAULT if surface.names else _DIFFUSE_DEFAULT
+        rgb = tuple(float(v) for v in value)[:3]
+        path = bake_constant(rgb, folder, "constant.exr")
+        return TextureRef(resolved=path, authored="", origin=f"{origin} (constant {rgb[0]:g}, {rgb[1]:g}, {rgb[2]:g}, baked)",
+                          color_space="raw", identifier=layer, weight=surface.weight("diffuseColor", where))
+    varname = reader.GetInput("varname") or reader.GetInput("geomprop")
+    primvar_name = str(varname.Get()) if varname and varname.Get() else ""
+    pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar(primvar_name) if primvar_name else None
+    if not pv or not pv.HasValue():
+        fallback = reader.GetInput("fallback") or reader.GetInput("default")
+        value = fallback.Get() if fallback else None
+        rgb = tuple(float(v) for v in (value if value is not None else (0.0, 0.0, 0.0)))[:3]
+        path = bake_constant(rgb, folder, "fallback.exr")
+        return TextureRef(resolved=path, authored="", origin=f"<{reader.GetPath()}> (primvar {primvar_name!r} absent: "
+                          "its fallback, baked)", color_space="raw", identifier=layer,
+                          weight=surface.weight("diffuseColor", where))
+    values = np.asarray(pv.ComputeFlattened(time), dtype=np.float64).reshape(-1, 3)
+    interp = str(pv.GetInterpolation())
+    counts = np.asarray(face_counts, dtype=np.int64)
+    corners = int(counts.sum())
+    indices = np.asarray(UsdGeom.Mesh(prim).GetFaceVertexIndicesAttr().Get(time), dtype=np.int64)
+    expected = {"constant": 1, "uniform": len(counts), "vertex": int(indices.max(initial=-1)) + 1, "varying": int(indices.max(initial=-1)) + 1,
+                "faceVarying": corners}.get(interp)
+    if expected is None or len(values) < expected:
+        raise InputError(f"primvars:{primvar_name} of mesh {where} ({interp}) has {len(values)} values, too few for its "
+                         f"interpolation; fix the primvar or pass --{role}-texture FILE.")
+    if interp == "constant":
+        rgb = tuple(float(v) for v in values[0])
+        path = bake_constant(rgb, folder, f"{primvar_name}.exr")
+    else:
+        if interp == "uniform":
+            per_corner = np.repeat(values[: len(counts)], counts, axis=0)
+        elif interp in ("vertex", "varying"):
+            per_corner = values[indices]
+        else:
+            per_corner = values[:corners]
+        path = bake_corners(corner_st, per_corner, counts, folder, f"{primvar_name}.exr")
+    return TextureRef(resolved=path, authored="", origin=f"<{reader.GetPath()}> (primvars:{primvar_name}, {interp}, baked)",
+                      color_space="raw", identifier=layer, weight=surface.weight("diffuseColor", where))
 
 
 def _vec4(tex: UsdShade.Shader, name: str, default: float) -> tuple[float, float, float, float]:

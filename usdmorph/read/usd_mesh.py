@@ -17,7 +17,7 @@ from ..errors import InputError, exception_text, library_text, quote_path
 from ..mesh import check_mesh, convert_frame
 from ..model import MeshData, TextureRef, UVSet
 from .usd_material import find_texture, read_material_inputs
-from .usd_stage import check_composition, find_mesh, open_stage, start_usd
+from .usd_stage import check_composition, find_mesh, open_stage, start_usd, variant_selections
 
 
 def _time_for(attr: Usd.Attribute, time: float | None) -> tuple[Usd.TimeCode, str]:
@@ -53,13 +53,24 @@ def _authored_type(attr: Usd.Attribute) -> Sdf.ValueTypeName:
     return type_name
 
 
-def _read_uv(prim: Usd.Prim, name: str, time: Usd.TimeCode, face_indices: np.ndarray, n_points: int, where: str) -> UVSet:
+#: the primvar types a UV set is written with
+UV_TYPES = (Sdf.ValueTypeNames.TexCoord2fArray, Sdf.ValueTypeNames.Float2Array, Sdf.ValueTypeNames.TexCoord2dArray,
+            Sdf.ValueTypeNames.Double2Array, Sdf.ValueTypeNames.TexCoord2hArray, Sdf.ValueTypeNames.Half2Array)
+
+#: the UV primvar's name when the command line names none (``--uv-primvar``'s default)
+DEFAULT_UV = "st"
+
+
+def _read_uv(prim: Usd.Prim, name: str, time: Usd.TimeCode, face_indices: np.ndarray, n_points: int, where: str,
+             notes: list[str] | None = None) -> UVSet:
     api = UsdGeom.PrimvarsAPI(prim)
     pv = api.GetPrimvar(name)
     if not pv or not pv.HasValue():
-        others = [p.GetPrimvarName() for p in api.GetPrimvarsWithValues()
-                  if p.GetTypeName() in (Sdf.ValueTypeNames.TexCoord2fArray, Sdf.ValueTypeNames.Float2Array,
-                                         Sdf.ValueTypeNames.TexCoord2dArray, Sdf.ValueTypeNames.Double2Array)]
+        others = [p.GetPrimvarName() for p in api.GetPrimvarsWithValues() if p.GetTypeName() in UV_TYPES]
+        if name == DEFAULT_UV and len(others) == 1:  # no st, one UV set (Maya's map1): that one
+            if notes is not None:
+                notes.append(f"mesh {where} has no primvars:st; its only UV set, primvars:{others[0]}, is read instead")
+            return _read_uv(prim, others[0], time, face_indices, n_points, where)
         hint = f"its 2D primvars: {', '.join(others)}; pass one with --uv-primvar" if others else "add a texCoord2f[] primvars:st"
         raise InputError(f"mesh {where} has no primvars:{name}; {hint}.")
     interp = pv.GetInterpolation()
@@ -96,19 +107,23 @@ def _read_uv(prim: Usd.Prim, name: str, time: Usd.TimeCode, face_indices: np.nda
 def read_inputs(source: str, target: str, source_prim: str | None, target_prim: str | None,
                 time: float | None, uv_primvar: str, source_texture: str | None, target_texture: str | None,
                 source_colorspace: str | None, target_colorspace: str | None,
-                scratch: str | None) -> tuple[MeshData, MeshData, list[str]]:
-    """Open both layers, pick and check both meshes, and put the target into the source's frame.
+                scratch: str | None, source_variants: tuple = (), target_variants: tuple = ()
+                ) -> tuple[MeshData, MeshData, list[str]]:
+    """Open both layers (each under its variant selections: one file read twice under two
+    selections is two stages), pick and check both meshes, and put the target into the source's
+    frame.
 
     Runs in a child process (see ``runtime/isolate.py``): only numpy data and notes come back."""
     notes: list[str] = []
-    stages: dict[str, Usd.Stage] = {}
+    stages: dict[tuple, Usd.Stage] = {}
     meshes = []
-    for role, path, prim_path, texture, space in (("source", source, source_prim, source_texture, source_colorspace),
-                                                  ("target", target, target_prim, target_texture, target_colorspace)):
-        key = os.path.realpath(path)
+    for role, path, prim_path, texture, space, variants in (
+            ("source", source, source_prim, source_texture, source_colorspace, tuple(source_variants)),
+            ("target", target, target_prim, target_texture, target_colorspace, tuple(target_variants))):
+        key = (os.path.realpath(path), variants)
         try:
             if key not in stages:
-                stages[key] = open_stage(path, role, notes)
+                stages[key] = open_stage(path, role, notes, variants)
             stage = stages[key]
             prim = find_mesh(stage, path, prim_path, role)
             check_composition(stage, path, prim)
@@ -190,7 +205,7 @@ def read_mesh(
         raise InputError(f"mesh {where} faceVertexCounts sum to {int(counts.sum())} but it has {len(indices)} faceVertexIndices; fix the mesh.")
     if len(indices) and (indices.min() < 0 or indices.max() >= len(points)):
         raise InputError(f"mesh {where} has faceVertexIndices outside [0, {len(points)}); fix the mesh.")
-    uv = _read_uv(prim, uv_primvar, tc, indices, len(points), where)
+    uv = _read_uv(prim, uv_primvar, tc, indices, len(points), where, notes)
     matrix, transform_time = _world_transform(prim, tc)
     transform: tuple = ()
     orientation = str(mesh.GetOrientationAttr().Get() or "rightHanded")
@@ -215,7 +230,7 @@ def read_mesh(
         texture = TextureRef(resolved=texture_override, authored=texture_override, origin=f"--{role}-texture",
                              color_space=texture_color_space or "auto")
     else:
-        texture = find_texture(prim, where, role, scratch)
+        texture = find_texture(prim, where, role, scratch, bake=(uv.corners(), counts, tc))
         if texture_color_space:
             texture = dataclasses.replace(texture, color_space=texture_color_space)
     meters_per_unit = float(UsdGeom.GetStageMetersPerUnit(stage))
@@ -241,6 +256,7 @@ def read_mesh(
         material=material,
         transform=transform,
         transform_time=transform_time,
+        variants=variant_selections(prim),
     )
 
 

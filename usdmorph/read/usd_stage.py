@@ -31,8 +31,9 @@ def start_usd() -> None:
     Usd.SchemaRegistry()
 
 
-def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stage:
-    """Open ``path`` read-only with every layer detached from its file (faults.md R2).
+def open_stage(path: str, role: str, notes: list[str] | None = None, variants: tuple = ()) -> Usd.Stage:
+    """Open ``path`` read-only with every layer detached from its file (faults.md R2), with
+    the variant ``variants`` ((set, name), ...) selected (``select_variants``).
 
     USD's warnings while opening are collected into ``notes`` instead of printed (R8)."""
     if not os.path.exists(path):
@@ -63,7 +64,59 @@ def open_stage(path: str, role: str, notes: list[str] | None = None) -> Usd.Stag
                 notes.append(f"{role} layer {safe_text(path)}: {text}")
     if stage is None:
         raise InputError(f"{role} layer {quote_path(path)} cannot be opened; re-export it.")
+    if variants:
+        select_variants(stage, path, role, variants)
     return stage
+
+
+def _variant_sets(stage: Usd.Stage) -> list[tuple[Usd.Prim, str]]:
+    """(prim, set name) for every variant set on the default prim, then below it (in
+    traversal order), else on every prim of the stage when it has no default prim."""
+    root = stage.GetDefaultPrim()
+    prims = Usd.PrimRange(root) if root else stage.Traverse()
+    return [(p, name) for p in prims for name in p.GetVariantSets().GetNames()]
+
+
+def select_variants(stage: Usd.Stage, path: str, role: str, variants: tuple) -> None:
+    """Select each (set, name) of ``variants`` in the stage's session layer, in order (a set
+    that a selection brings in can be selected after it): on the first prim that has the set,
+    looking on the default prim, then below it. An unknown set or name is a ``UsageError``
+    naming what the layer offers."""
+    flag = f"--{role}-variant or --variant"
+    for set_name, choice in variants:
+        sets = _variant_sets(stage)
+        found = next((p for p, name in sets if name == set_name), None)
+        if found is None:
+            offered = "; ".join(f"<{p.GetPath()}> {n} ({', '.join(p.GetVariantSets().GetVariantSet(n).GetVariantNames())})"
+                                for p, n in sets)
+            raise UsageError(f"{flag} {set_name}={choice}: {role} layer {quote_path(path)} has no variant set "
+                             f"{set_name!r} on its default prim or below it; "
+                             + (f"its variant sets: {offered}." if offered else "it has no variant sets."))
+        vset = found.GetVariantSets().GetVariantSet(set_name)
+        names = list(vset.GetVariantNames())
+        if choice not in names:
+            raise UsageError(f"{flag} {set_name}={choice}: variant set {set_name!r} on <{found.GetPath()}> in "
+                             f"{quote_path(path)} has no variant {choice!r}; its variants: {', '.join(names)}.")
+        with Usd.EditContext(stage, stage.GetSessionLayer()):
+            vset.SetVariantSelection(choice)
+
+
+def variant_selections(prim: Usd.Prim) -> tuple[tuple[str, str], ...]:
+    """The variant selections in force on ``prim`` and its ancestors, outermost first:
+    ((set, name), ...), what the mesh was read under."""
+    out = []
+    chain = []
+    p = prim
+    while p and not p.IsPseudoRoot():
+        chain.append(p)
+        p = p.GetParent()
+    for p in reversed(chain):
+        vsets = p.GetVariantSets()
+        for name in vsets.GetNames():
+            selection = vsets.GetVariantSet(name).GetVariantSelection()
+            if selection:
+                out.append((name, selection))
+    return tuple(out)
 
 
 def _sniff(path: str) -> str:

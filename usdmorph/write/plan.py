@@ -95,7 +95,9 @@ def rel(path: str, start_dir: str) -> str:
 def rel_name(texture, start_dir: str) -> str:
     """A texture's name for the record: relative to the output when it is a plain file."""
     if texture.identifier and texture.identifier != texture.resolved:
-        return texture.identifier  # inside a package: 'scene.usdz[tex.png]'
+        if "[" in texture.identifier:
+            return texture.identifier  # inside a package: 'scene.usdz[tex.png]'
+        return rel(texture.identifier, start_dir)  # a colour baked from its layer: the layer
     return rel(texture.resolved, start_dir)
 
 
@@ -113,6 +115,10 @@ def stage_plan(output: str, src, tgt, shared, textures: TextureSet, options, ext
         "usdmorph:target:layer": rel(tgt.layer, out_dir),
         "usdmorph:target:primPath": tgt.prim_path,
         "usdmorph:target:texture": rel_name(tgt.texture, out_dir),
+        # the variant selections the meshes were read under; written only where there are some,
+        # so the outputs of inputs without variant sets are as before
+        **{f"usdmorph:{role}:variants": [f"{name}={choice}" for name, choice in mesh.variants]
+           for role, mesh in (("source", src), ("target", tgt)) if mesh.variants},
         "usdmorph:warped:sourceTexture": asset(textures.colour["source"]),
         "usdmorph:warped:targetTexture": asset(textures.colour["target"]),
         "usdmorph:uv:method": uv.uv_method,
