@@ -72,15 +72,16 @@ def test_the_job_digest_is_pinned(samples):
     from usdmorph.write.digest import job_digest
 
     files = [os.path.join(samples, "box_to_sphere", n) for n in ("box.usda", "box.png", "sphere.usda", "sphere.exr")]
-    assert __version__ == "0.5.0"
+    assert __version__ == "0.6.0"
     assert job_digest(files, MorphOptions()) == PINNED_DIGEST
     assert job_digest(files, MorphOptions.from_flat({"threads": 2, "report": "x.json"})) == PINNED_DIGEST
     assert job_digest(files, MorphOptions.from_flat({"uv_blend": 0.25})) != PINNED_DIGEST
 
 
-#: ``job_digest`` of the four files of the box sample at default options, usdmorph 0.5.0 (0.4.0's
-#: was ffbf9f30...; only the version in the hash changed: the options' canonical form is as then)
-PINNED_DIGEST = "cc07670245f1eb4ca3e73a86d74245a7573d9e8d5db68f448f3a4e2753597588"
+#: ``job_digest`` of the four files of the box sample at default options, usdmorph 0.6.0 (0.4.0's
+#: was ffbf9f30..., 0.5.0's cc076702...; only the version in the hash changed: the options'
+#: canonical form is as then, and the variant options are hashed only when given)
+PINNED_DIGEST = "d434e24f7a289eb161109e216dd1f6783122214e0e7f9c16b5a8bde35f962b9c"
 
 
 def test_threads_below_zero_is_a_usage_error(samples, tmp_path, capsys):
