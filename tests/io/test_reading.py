@@ -8,7 +8,7 @@ import pytest
 from builders import analytic, analytic_image, disc_mesh_pair, grid_mesh, similarity, write_mesh_layer, write_texture
 from conftest import SAMPLES
 from fidelity import bilinear, interior_points, psnr
-from pxr import Usd, UsdGeom, UsdUtils
+from pxr import Sdf, Usd, UsdGeom, UsdUtils
 
 import usdmorph
 from usdmorph import channels
@@ -476,7 +476,7 @@ def test_a_mesh_whose_only_uv_set_is_not_st_is_read_through_it(tmp_path, caplog)
     shutil.copytree(os.path.join(SAMPLES, "box_to_sphere"), folder)
     box = folder / "box.usda"
     text = box.read_text()
-    box.write_text(text.replace("primvars:st", "primvars:map1").replace('"st"', '"map1"'))
+    box.write_text(text.replace("primvars:st", "primvars:map1"))  # the material still names st
     plain = usdmorph.morph(os.path.join(SAMPLES, "box_to_sphere", "box.usda"), str(folder / "sphere.usda"),
                            str(tmp_path / "plain" / "m.usdc"))
     with caplog.at_level("WARNING", logger="usdmorph"):
@@ -486,3 +486,28 @@ def test_a_mesh_whose_only_uv_set_is_not_st_is_read_through_it(tmp_path, caplog)
     np.testing.assert_array_equal(renamed.shared_uv.values, plain.shared_uv.values)
     np.testing.assert_array_equal(image_read.read_texture(renamed.textures[0]).pixels,
                                   image_read.read_texture(plain.textures[0]).pixels)
+
+
+def test_the_uv_set_the_material_reads_is_the_one_read(tmp_path, caplog):
+    """Issue 25: without --uv-primvar, the UV set the colour texture's reader names (its
+    varname) is read, before st: here st is a decoy (every UV at one corner) and uvA the real map."""
+    import shutil
+
+    folder = tmp_path / "in"
+    shutil.copytree(os.path.join(SAMPLES, "box_to_sphere"), folder)
+    box = folder / "box.usda"
+    text = box.read_text()
+    text = text.replace("primvars:st", "primvars:uvA").replace('string inputs:varname = "st"', 'string inputs:varname = "uvA"')
+    box.write_text(text)
+    layer = Usd.Stage.Open(str(box))
+    mesh = UsdGeom.Mesh(next(p for p in layer.Traverse() if p.IsA(UsdGeom.Mesh)))
+    decoy = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, "vertex")
+    decoy.Set([(0.0, 0.0)] * len(mesh.GetPointsAttr().Get()))
+    layer.GetRootLayer().Save()
+    plain = usdmorph.morph(os.path.join(SAMPLES, "box_to_sphere", "box.usda"), str(folder / "sphere.usda"),
+                           str(tmp_path / "plain" / "m.usdc"))
+    with caplog.at_level("WARNING", logger="usdmorph"):
+        named = usdmorph.morph(str(box), str(folder / "sphere.usda"), str(tmp_path / "named" / "m.usdc"))
+    assert named.report["source"]["uv_primvar"] == "uvA"
+    assert any("reads primvars:uvA" in m for m in caplog.messages)
+    np.testing.assert_array_equal(named.shared_uv.values, plain.shared_uv.values)

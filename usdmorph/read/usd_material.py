@@ -230,6 +230,35 @@ def _udim_tiles(attr: Usd.Attribute, authored: str, origin: str, where: str) -> 
     return template, tuple(tiles)
 
 
+#: the shaders that read a UV set (UsdPreviewSurface's reader, MaterialX's geompropvalue and texcoord)
+_UV_READERS = ("UsdPrimvarReader_float2", "ND_geompropvalue_vector2", "ND_texcoord_vector2")
+
+
+def texture_uv_set(prim: Usd.Prim) -> str | None:
+    """The UV set the colour texture of the material bound to ``prim`` reads: the primvar its
+    ``st`` (MaterialX: ``texcoord``) input's reader names (``varname``, ``geomprop``); None when
+    the material does not say (no material, no texture, an unconnected or unnamed reader)."""
+    try:
+        surface = _surface_of(prim, "", "")
+        tex, _output = _uv_texture(surface, "diffuseColor")
+    except InputError:
+        return None
+    if not tex:
+        return None
+    for name in ("st", "texcoord"):
+        inp = tex.GetInput(name)
+        sources = inp.GetConnectedSources()[0] if inp else []
+        if not sources:
+            continue
+        reader = UsdShade.Shader(sources[0].source.GetPrim())
+        if not reader or reader.GetIdAttr().Get() not in _UV_READERS:
+            return None
+        named = reader.GetInput("varname") or reader.GetInput("geomprop")
+        value = named.Get() if named else None
+        return str(value) if value else None
+    return None
+
+
 #: the shaders that read a primvar as a colour (UsdPreviewSurface's reader, MaterialX's geompropvalue)
 _PRIMVAR_READERS = ("UsdPrimvarReader_float3", "ND_geompropvalue_color3", "ND_geompropvalue_vector3")
 

@@ -16,7 +16,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom
 from ..errors import InputError, exception_text, library_text, quote_path
 from ..mesh import check_mesh, convert_frame
 from ..model import MeshData, TextureRef, UVSet
-from .usd_material import find_texture, read_material_inputs
+from .usd_material import find_texture, read_material_inputs, texture_uv_set
 from .usd_stage import check_composition, find_mesh, open_stage, start_usd, variant_selections
 
 
@@ -205,6 +205,12 @@ def read_mesh(
         raise InputError(f"mesh {where} faceVertexCounts sum to {int(counts.sum())} but it has {len(indices)} faceVertexIndices; fix the mesh.")
     if len(indices) and (indices.min() < 0 or indices.max() >= len(points)):
         raise InputError(f"mesh {where} has faceVertexIndices outside [0, {len(points)}); fix the mesh.")
+    if uv_primvar == DEFAULT_UV:  # no --uv-primvar: the set the material's texture reads, where the mesh has it
+        named = texture_uv_set(prim)
+        if named and named != DEFAULT_UV and UsdGeom.PrimvarsAPI(prim).GetPrimvar(named).HasValue():
+            uv_primvar = named
+            if notes is not None:
+                notes.append(f"mesh {where}: its material's texture reads primvars:{named}, which is read as its UVs")
     uv = _read_uv(prim, uv_primvar, tc, indices, len(points), where, notes)
     matrix, transform_time = _world_transform(prim, tc)
     transform: tuple = ()
