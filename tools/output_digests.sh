@@ -11,7 +11,8 @@
 # name): compare two trees of one version, or read the pixels where the versions differ.
 set -u
 out=$1; rm -rf "$out"; mkdir -p "$out"
-S="$(cd "$(dirname "$0")/.." && pwd)/sample_stages"
+# SAMPLES=DIR reads the samples from DIR (two trees compared on the same files: the stages record their paths)
+S="${SAMPLES:-$(cd "$(dirname "$0")/.." && pwd)/sample_stages}"
 run() { name=$1; shift; python -m usdmorph "$@" -o "$out/$name/out.usdc" --no-progress -q > "$out/$name.log" 2>&1; echo "$name rc=$?" >> "$out/rc.txt"; }
 run box      $S/box_to_sphere/box.usda $S/box_to_sphere/sphere.usda
 run blob     $S/blob_to_peanut/blob.usda $S/blob_to_peanut/peanut.usda

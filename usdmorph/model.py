@@ -91,6 +91,18 @@ class MaterialInput:
 
 
 @dataclass(frozen=True)
+class FaceSubset:
+    """A GeomSubset of a mesh's faces: its prim name, family (``materialBind``, or another) and
+    the faces (int64, sorted, unique), with the family's type (``partition``, ``nonOverlapping``,
+    ``unrestricted``)."""
+
+    name: str
+    family: str
+    faces: np.ndarray
+    family_type: str = "unrestricted"
+
+
+@dataclass(frozen=True)
 class MeshData:
     """One input mesh, read at one time code, in world space.
 
@@ -116,6 +128,7 @@ class MeshData:
     transform: tuple = ()  # the local-to-world 4x4 (USD's row-vector convention) applied; () for none
     transform_time: str = ""  # when it was read ("default", "1", "1 (first time sample)")
     variants: tuple = ()  # ((set, name), ...) the variant selections in force on the mesh and its ancestors
+    subsets: tuple = ()  # FaceSubset, the mesh's face GeomSubsets in prim order
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom
 
 from ..errors import InputError, exception_text, library_text, quote_path
 from ..mesh import check_mesh, convert_frame
-from ..model import MeshData, TextureRef, UVSet
+from ..model import FaceSubset, MeshData, TextureRef, UVSet
 from .usd_material import find_texture, read_material_inputs, texture_uv_set
 from .usd_stage import check_composition, find_mesh, open_stage, start_usd, variant_selections
 
@@ -263,7 +263,28 @@ def read_mesh(
         transform=transform,
         transform_time=transform_time,
         variants=variant_selections(prim),
+        subsets=_read_subsets(mesh, tc, len(counts), where),
     )
+
+
+def _read_subsets(mesh: UsdGeom.Mesh, tc: Usd.TimeCode, face_count: int, where: str) -> tuple[FaceSubset, ...]:
+    """The mesh's face GeomSubsets (names, families, faces), each checked: indices inside
+    [0, faces). Subsets of points or edges are not carried (the output is faces)."""
+    out = []
+    for subset in UsdGeom.Subset.GetAllGeomSubsets(mesh):
+        if subset.GetElementTypeAttr().Get() != UsdGeom.Tokens.face:
+            continue
+        path = subset.GetPrim().GetPath()
+        raw = subset.GetIndicesAttr().Get(tc)
+        faces = np.asarray(raw if raw is not None else [], dtype=np.int64)
+        bad = faces[(faces < 0) | (faces >= face_count)]
+        if len(bad):
+            raise InputError(f"GeomSubset <{path}> of mesh {where} lists face {int(bad[0])}, outside [0, {face_count}) "
+                             f"({len(bad)} such); fix its indices.")
+        family = str(subset.GetFamilyNameAttr().Get() or "")
+        family_type = str(UsdGeom.Subset.GetFamilyType(mesh, family)) if family else "unrestricted"
+        out.append(FaceSubset(name=path.name, family=family, faces=np.unique(faces), family_type=family_type))
+    return tuple(out)
 
 
 def before_job() -> None:

@@ -106,8 +106,26 @@ def author_stage(stage: Usd.Stage, plan: StagePlan) -> Usd.Prim:
     material = build_material(stage, looks.GetPath().AppendChild("MorphMaterial"), plan.shading)
     binding = UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim())
     binding.Bind(material)
+    _subsets(mesh, material, plan.subsets)
     schema.apply_texture_morph_api(mesh.GetPrim(), plan.provenance)
     return mesh.GetPrim()
+
+
+def _subsets(mesh: UsdGeom.Mesh, material: UsdShade.Material, subsets) -> None:
+    """The source mesh's face GeomSubsets under the output mesh, names, families and faces kept
+    (the output has the source's faces); a ``materialBind`` subset is bound to the morph's one
+    material, as the mesh is, so every client draws every face with it."""
+    families = {}
+    for subset in subsets:
+        made = UsdGeom.Subset.CreateGeomSubset(mesh, subset.name, UsdGeom.Tokens.face,
+                                               Vt.IntArray.FromNumpy(np.asarray(subset.faces, dtype=np.int32)),
+                                               subset.family or "")
+        if subset.family:
+            families[subset.family] = subset.family_type
+        if subset.family == UsdShade.Tokens.materialBind:
+            UsdShade.MaterialBindingAPI.Apply(made.GetPrim()).Bind(material)
+    for family, family_type in families.items():
+        UsdGeom.Subset.SetFamilyType(mesh, family, family_type)
 
 
 def write_stage(path: str, plan: StagePlan) -> None:
