@@ -69,9 +69,12 @@ def test_main_gives_the_logger_and_the_console_back(tmp_path, capsys, unusual_se
     assert main([*BOX, "-o", str(tmp_path / "m.usdc"), "--no-progress", "--threads", "1"]) == 0
     assert "usdmorph: wrote" in capsys.readouterr().err
     assert _process_state() == before
-    # a refused run too (it ends an early reader child that no read took)
+    # a refused run too: it ends the early reader child that no read took
+    from usdmorph.read import inputs
+
     assert main([*BOX, "-o", str(tmp_path / "m.usdc"), "--no-progress"]) == 73
     assert _process_state() == before
+    assert inputs._ahead == []
 
 
 def _digests(folder) -> dict:
