@@ -265,6 +265,14 @@ def cases() -> list[Case]:
     add(Case("usage read timeout zero", lambda d: ([*_box(d), "-o", _out(d), "--read-timeout", "0"], ["--read-timeout"]), 64))
     add(Case("usage negative wait", lambda d: ([*_box(d), "-o", _out(d), "--wait-lock", "-1"], ["--wait-lock"]), 64))
     add(Case("usage texture size huge", lambda d: ([*_box(d), "-o", _out(d), "--texture-size", "100000"], ["--texture-size"]), 64))
+    # --- assets as they ship (A, issue 25): variants, MaterialX documents, GeomSubsets ------------
+    add(Case("A1 unknown variant", lambda d: ([*_box(d), "-o", _out(d), "--variant", "modelVariant=Fancy"],
+                                              ["box.usda", "no variant set 'modelVariant'", "no variant sets"]), 64))
+    add(Case("A2 mtlx does not parse", _source_case(lambda s: _bind_document(s, "M_Box", "<materialx version=\"1.39\"><nodegraph name=\"NG\"></materialx>"),
+                                                    ["box_look.mtlx", "does not parse at line 1"]), 65))
+    add(Case("A3 mtlx lacks the material", _source_case(lambda s: _bind_document(s, "M_Gone", _DOCUMENT),
+                                                        ["box_look.mtlx", "has no material 'M_Gone'", "M_Box"]), 65))
+    add(Case("A4 subset out of range", _source_case(_subset_out_of_range, ["GeomSubset </Box/Mesh/Bad>", "outside [0, 60)"]), 65))
     return c
 
 
@@ -295,6 +303,38 @@ def _put_texture_in_output(d):
     folder = os.path.join(d, "in", "box_sphere_textures")
     os.makedirs(folder, exist_ok=True)
     shutil.copy(os.path.join(d, "in", "box.png"), os.path.join(folder, "t.png"))
+
+
+_DOCUMENT = """<?xml version="1.0"?>
+<materialx version="1.39">
+  <standard_surface name="SS" type="surfaceshader">
+    <input name="base_color" type="color3" value="0.2, 0.4, 0.6" />
+  </standard_surface>
+  <surfacematerial name="M_Box" type="material">
+    <input name="surfaceshader" type="surfaceshader" nodename="SS" />
+  </surfacematerial>
+</materialx>
+"""
+
+
+def _bind_document(s, material: str, document: str):
+    """The box's mesh bound to ``material`` of box_look.mtlx (``document``) referenced under /Box/Mtlx."""
+    with open(os.path.join(os.path.dirname(s), "box_look.mtlx"), "w", encoding="utf-8") as f:
+        f.write(document)
+    _edit(s, "rel material:binding = </Box/Looks/Paint>", f"rel material:binding = </Box/Mtlx/{material}>")
+    text = open(s, encoding="utf-8").read()
+    head, tail = text.rsplit("}", 1)
+    with open(s, "w", encoding="utf-8") as f:
+        f.write(head + '    def Scope "Mtlx" (\n        prepend references = @./box_look.mtlx@</MaterialX/Materials>\n    )\n    {\n    }\n}' + tail)
+
+
+def _subset_out_of_range(s):
+    from pxr import Usd, UsdGeom, Vt
+
+    stage = Usd.Stage.Open(s)
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/Box/Mesh"))
+    UsdGeom.Subset.CreateGeomSubset(mesh, "Bad", UsdGeom.Tokens.face, Vt.IntArray([0, 1, 60]), "materialBind")
+    stage.GetRootLayer().Save()
 
 
 def _rename_st(s):

@@ -35,6 +35,7 @@ ROOMS = {
     "numba": (), "llvmlite": (), "pyximport": (),
     "xatlas": ("uv/packing.py",),
     "igl": ("correspond/surface.py", "uv/untangle.py"),
+    "MaterialX": ("read/mtlx_document.py",),
     "mitsuba": ("preview/render.py",),
     "drjit": ("preview/render.py",),
     "distributed": ("farm/batch.py",),

@@ -274,6 +274,9 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
     and ``scratch`` are given: a constant (authored, else the shader's default) or a primvar
     read by a ``UsdPrimvarReader_float3`` (``displayColor``), of any interpolation."""
     flag = f"--{role}-texture"
+    document = mtlx_binding(prim)
+    if document is not None:  # bound into a MaterialX document USD could not compose
+        return _document_colour(document, where, role, scratch)
     surface = _surface_of(prim, where, flag)
     colour = surface.own_name("diffuseColor")
     tex, _output = _uv_texture(surface, "diffuseColor", where)
@@ -290,6 +293,75 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
     opacity_tex, output = _uv_texture(surface, "opacity", where)
     from_alpha = opacity_tex is not None and opacity_tex.GetPrim() == tex.GetPrim() and output == "a"
     return dataclasses.replace(ref, opacity_from_alpha=from_alpha, weight=surface.weight("diffuseColor", where))
+
+
+def mtlx_binding(prim: Usd.Prim) -> tuple[str, str] | None:
+    """(document, material name) when ``prim`` has no bound material because its binding points
+    into a MaterialX document referenced into USD (``references = @look.mtlx@</MaterialX/Materials>``,
+    which usd-core cannot compose): the document's path and the material's name under the
+    referencing prim. None otherwise."""
+    if UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()[0]:
+        return None
+    rel = UsdShade.MaterialBindingAPI(prim).GetDirectBindingRel()
+    targets = rel.GetTargets() if rel else []
+    if not targets:
+        return None
+    target, stage = targets[0], prim.GetStage()
+    for ancestor in target.GetAncestorsRange():
+        holder = stage.GetPrimAtPath(ancestor)
+        if not holder or ancestor == target:
+            continue
+        for spec in holder.GetPrimStack():
+            refs = spec.referenceList
+            for ref in (*refs.explicitItems, *refs.prependedItems, *refs.appendedItems, *refs.addedItems):
+                if ref.assetPath.lower().endswith(".mtlx"):
+                    name = target.MakeRelativePath(ancestor).pathString.split("/")[0]
+                    return spec.layer.ComputeAbsolutePath(ref.assetPath), name
+    return None
+
+
+def _document_colour(document: tuple[str, str], where: str, role: str, scratch: str | None) -> TextureRef:
+    """The colour texture (or the baked constant) of the MaterialX document's material."""
+    from .mtlx_document import material_colour
+
+    path, name = document
+    if not os.path.isfile(path):
+        raise InputNotFoundError(f"MaterialX document {quote_path(path)} (bound to mesh {where}) does not exist; "
+                                 f"fix the reference or pass --{role}-texture FILE.")
+    colour = material_colour(path, name, where)
+    if colour.file:
+        if not os.path.isfile(colour.file):
+            raise InputNotFoundError(f"texture {quote_path(colour.file)} (from {colour.origin}) does not exist; fix the "
+                                     f"document's file or fileprefix, or pass --{role}-texture FILE.")
+        return TextureRef(resolved=colour.file, authored=colour.file, origin=colour.origin, color_space=colour.colorspace,
+                          weight=colour.weight)
+    if not scratch:
+        raise InputError(f"{colour.origin} is a constant colour and there is no scratch folder to bake it in; "
+                         f"pass --{role}-texture FILE.")
+    from .image_bake import bake_constant
+
+    baked = bake_constant(colour.value, os.path.join(scratch, f"baked-{role}"), "document.exr")
+    return TextureRef(resolved=baked, authored="", origin=f"{colour.origin} (constant, baked)", color_space="raw",
+                      identifier=path, weight=colour.weight)
+
+
+def _document_inputs(document: tuple[str, str], where: str) -> tuple[MaterialInput, ...]:
+    """The other surface inputs of a MaterialX document's material (``mtlx_document.material_inputs``)."""
+    from .mtlx_document import material_inputs
+
+    path, name = document
+    if not os.path.isfile(path):
+        return ()
+    types = {n: mx_type for n, (_kind, mx_type, _default) in SURFACE_INPUTS.items()}
+    out = []
+    for got in material_inputs(path, name, where, SURFACE_NAMES, types):
+        if got.file:
+            ref = TextureRef(resolved=got.file, authored=got.file, origin=f"{quote_path(path)} material {name!r}",
+                             color_space=got.colorspace)
+            out.append(MaterialInput(name=got.name, texture=ref, output=got.output, scale=got.scale, bias=got.bias))
+        else:
+            out.append(MaterialInput(name=got.name, value=got.value))
+    return tuple(out)
 
 
 def _baked_colour(prim: Usd.Prim, surface: Surface, reader, where: str, role: str, scratch: str, bake) -> TextureRef:
@@ -362,6 +434,9 @@ def read_material_inputs(prim: Usd.Prim, where: str, role: str, scratch: str | N
     textured (UsdUVTexture: file, output, scale, bias, wrap) or constant. An opacity taken from
     the diffuse texture's alpha travels with that texture instead."""
     flag = f"--{role}-texture"
+    document = mtlx_binding(prim)
+    if document is not None:
+        return _document_inputs(document, where)
     try:
         surface = _surface_of(prim, where, flag)
     except InputError:
