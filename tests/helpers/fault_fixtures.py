@@ -273,6 +273,9 @@ def cases() -> list[Case]:
     add(Case("A3 mtlx lacks the material", _source_case(lambda s: _bind_document(s, "M_Gone", _DOCUMENT),
                                                         ["box_look.mtlx", "has no material 'M_Gone'", "M_Box"]), 65))
     add(Case("A4 subset out of range", _source_case(_subset_out_of_range, ["GeomSubset </Box/Mesh/Bad>", "outside [0, 60)"]), 65))
+    add(Case("A5 missing payload", _source_case(lambda s: _edit(s, 'def Xform "Box" (', 'def Xform "Box" (\n    payload = @./gone_payload.usda@'),
+                                               ["composition error", "gone_payload.usda"]), 65))
+    add(Case("A6 mtlx document missing", _source_case(_bind_missing_document, ["gone.mtlx", "does not exist", "--source-texture"]), 66))
     return c
 
 
@@ -326,6 +329,12 @@ def _bind_document(s, material: str, document: str):
     head, tail = text.rsplit("}", 1)
     with open(s, "w", encoding="utf-8") as f:
         f.write(head + '    def Scope "Mtlx" (\n        prepend references = @./box_look.mtlx@</MaterialX/Materials>\n    )\n    {\n    }\n}' + tail)
+
+
+def _bind_missing_document(s):
+    """The box bound into a .mtlx document that is not there."""
+    _bind_document(s, "M_Box", _DOCUMENT)
+    _edit(s, "@./box_look.mtlx@", "@./gone.mtlx@")
 
 
 def _subset_out_of_range(s):
