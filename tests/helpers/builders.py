@@ -169,3 +169,19 @@ def disc_mesh_pair(tmp: str, src_angle: float, tgt_angle: float, src_scale=0.8, 
     t = write_mesh_layer(os.path.join(tmp, "tgt.usda"), tpoints, counts, indices, t_vals, t_idx, uv_interp, tt, root="Tgt",
                          up_axis=tgt_up, meters_per_unit=tgt_mpu)
     return s, t, base, su, tu
+
+
+def bind_box_to_document(box_layer: str, material: str, document: str, name: str = "box_look.mtlx") -> str:
+    """The bundled box's layer ``box_layer`` (a copy) with its mesh bound to ``material`` of the
+    MaterialX document ``document``, written beside it as ``name`` and referenced under
+    /Box/Mtlx as real assets do (``references = @look.mtlx@</MaterialX/Materials>``)."""
+    with open(os.path.join(os.path.dirname(box_layer), name), "w", encoding="utf-8") as f:
+        f.write(document)
+    text = open(box_layer, encoding="utf-8").read()
+    assert "rel material:binding = </Box/Looks/Paint>" in text
+    text = text.replace("rel material:binding = </Box/Looks/Paint>", f"rel material:binding = </Box/Mtlx/{material}>")
+    head, tail = text.rsplit("}", 1)
+    with open(box_layer, "w", encoding="utf-8") as f:
+        f.write(head + f'    def Scope "Mtlx" (\n        prepend references = @./{name}@</MaterialX/Materials>\n'
+                "    )\n    {\n    }\n}" + tail)
+    return box_layer

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from builders import analytic_image, grid_mesh, write_mesh_layer, write_texture
+from builders import analytic_image, bind_box_to_document, grid_mesh, write_mesh_layer, write_texture
 
 SAMPLES = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "sample_stages")
 
@@ -268,14 +268,14 @@ def cases() -> list[Case]:
     # --- assets as they ship (A, issue 25): variants, MaterialX documents, GeomSubsets ------------
     add(Case("A1 unknown variant", lambda d: ([*_box(d), "-o", _out(d), "--variant", "modelVariant=Fancy"],
                                               ["box.usda", "no variant set 'modelVariant'", "no variant sets"]), 64))
-    add(Case("A2 mtlx does not parse", _source_case(lambda s: _bind_document(s, "M_Box", "<materialx version=\"1.39\"><nodegraph name=\"NG\"></materialx>"),
+    add(Case("A2 mtlx does not parse", _source_case(lambda s: bind_box_to_document(s, "M_Box", "<materialx version=\"1.39\"><nodegraph name=\"NG\"></materialx>"),
                                                     ["box_look.mtlx", "does not parse at line 1"]), 65))
-    add(Case("A3 mtlx lacks the material", _source_case(lambda s: _bind_document(s, "M_Gone", _DOCUMENT),
+    add(Case("A3 mtlx lacks the material", _source_case(lambda s: bind_box_to_document(s, "M_Gone", _DOCUMENT),
                                                         ["box_look.mtlx", "has no material 'M_Gone'", "M_Box"]), 65))
     add(Case("A4 subset out of range", _source_case(_subset_out_of_range, ["GeomSubset </Box/Mesh/Bad>", "outside [0, 60)"]), 65))
     add(Case("A5 missing payload", _source_case(lambda s: _edit(s, 'def Xform "Box" (', 'def Xform "Box" (\n    payload = @./gone_payload.usda@'),
                                                ["composition error", "gone_payload.usda"]), 65))
-    add(Case("A6 mtlx document missing", _source_case(_bind_missing_document, ["gone.mtlx", "does not exist", "--source-texture"]), 66))
+    add(Case("A6 mtlx document missing", _source_case(_bind_missing_document, ["box_look.mtlx", "does not exist", "--source-texture"]), 66))
     return c
 
 
@@ -320,21 +320,10 @@ _DOCUMENT = """<?xml version="1.0"?>
 """
 
 
-def _bind_document(s, material: str, document: str):
-    """The box's mesh bound to ``material`` of box_look.mtlx (``document``) referenced under /Box/Mtlx."""
-    with open(os.path.join(os.path.dirname(s), "box_look.mtlx"), "w", encoding="utf-8") as f:
-        f.write(document)
-    _edit(s, "rel material:binding = </Box/Looks/Paint>", f"rel material:binding = </Box/Mtlx/{material}>")
-    text = open(s, encoding="utf-8").read()
-    head, tail = text.rsplit("}", 1)
-    with open(s, "w", encoding="utf-8") as f:
-        f.write(head + '    def Scope "Mtlx" (\n        prepend references = @./box_look.mtlx@</MaterialX/Materials>\n    )\n    {\n    }\n}' + tail)
-
-
 def _bind_missing_document(s):
     """The box bound into a .mtlx document that is not there."""
-    _bind_document(s, "M_Box", _DOCUMENT)
-    _edit(s, "@./box_look.mtlx@", "@./gone.mtlx@")
+    bind_box_to_document(s, "M_Box", _DOCUMENT)
+    os.remove(os.path.join(os.path.dirname(s), "box_look.mtlx"))
 
 
 def _subset_out_of_range(s):

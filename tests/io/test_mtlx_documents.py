@@ -12,6 +12,7 @@ import shutil
 
 import numpy as np
 import pytest
+from builders import bind_box_to_document
 from conftest import SAMPLES, run
 
 import usdmorph
@@ -51,13 +52,7 @@ DOCUMENT = """<?xml version="1.0"?>
 def _box_bound_to(folder, material: str, document: str = DOCUMENT) -> str:
     """The bundled box, its mesh bound to ``material`` of box_look.mtlx referenced under /Box/Mtlx."""
     shutil.copytree(os.path.join(SAMPLES, "box_to_sphere"), folder)
-    (folder / "box_look.mtlx").write_text(document)
-    box = folder / "box.usda"
-    text = box.read_text().replace("rel material:binding = </Box/Looks/Paint>", f"rel material:binding = </Box/Mtlx/{material}>")
-    head, tail = text.rsplit("}", 1)
-    box.write_text(head + '    def Scope "Mtlx" (\n        prepend references = @./box_look.mtlx@</MaterialX/Materials>\n'
-                   "    )\n    {\n    }\n}" + tail)
-    return str(box)
+    return bind_box_to_document(str(folder / "box.usda"), material, document)
 
 
 def test_a_document_material_morphs_as_the_same_texture_through_usd_would(tmp_path):
