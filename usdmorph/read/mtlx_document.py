@@ -37,8 +37,21 @@ class MtlxColour:
 
 
 def _read(path: str, where: str = ""):
-    """The document at ``path``, read (and upgraded to the library's version) by MaterialX;
+    """The document at ``path``, read (and upgraded to the library's version) by MaterialX, once
+    per version of the file (the colour and the other inputs read it for each mesh bound to it);
     ``where``: the mesh bound to it, for messages."""
+    stat = os.stat(path)
+    key = (os.path.abspath(path), stat.st_mtime_ns, stat.st_size)
+    if key not in _DOCUMENTS:
+        _DOCUMENTS.clear()  # the last few documents of one read: no more
+        _DOCUMENTS[key] = _parse(path, where)
+    return _DOCUMENTS[key]
+
+
+_DOCUMENTS: dict = {}
+
+
+def _parse(path: str, where: str):
     import MaterialX as mx
 
     bound = f" (bound to mesh {where})" if where else ""
@@ -101,22 +114,33 @@ def material_colour(path: str, name: str, where: str) -> MtlxColour:
     if inp is None:
         default = (0.8, 0.8, 0.8) if category != "UsdPreviewSurface" else (0.18, 0.18, 0.18)
         return MtlxColour(value=default, weight=weight, origin=f"{node_name} (the shader's default)")
-    image = _image_behind(inp)
-    if image is None:
+    node = _node_behind(inp)
+    if node is None:
         value = inp.getValue()
         if value is None:
-            raise InputError(f"{node_name} is fed by a node usdmorph cannot bake; bake it into an image, or pass "
+            raise InputError(f"{node_name} is fed by nothing usdmorph can read; give it a value or an image, or pass "
                              "--source-texture/--target-texture FILE.")
         return MtlxColour(value=tuple(float(v) for v in value)[:3], weight=weight, origin=node_name)
-    file_input = image.getInput("file")
+    if node.getCategory() not in ("image", "tiledimage"):
+        raise InputError(f"{node_name} is fed by a {node.getCategory()} node usdmorph cannot bake; bake it into an image, "
+                         "or pass --source-texture/--target-texture FILE.")
+    resolved, space = _image_file(node, path)
+    return MtlxColour(file=resolved, colorspace=space, weight=weight, origin=f"<{node.getNamePath()}.file> in {quote_path(path)}")
+
+
+def _image_file(node, path: str) -> tuple[str, str]:
+    """(the file an image / tiledimage node reads, resolved against the document's folder and
+    its fileprefix; "sRGB" or "raw" from its colorspace, else the document's)."""
+    file_input = node.getInput("file")
     authored = file_input.getValueString() if file_input is not None else ""
     if not authored:
-        raise InputError(f"image node <{image.getNamePath()}> in {quote_path(path)} names no file; fix the document.")
-    prefix = file_input.getActiveFilePrefix() if hasattr(file_input, "getActiveFilePrefix") else ""
-    resolved = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(path)), prefix + authored))
-    space = file_input.getActiveColorSpace() or doc.getColorSpace() or ""
-    return MtlxColour(file=resolved, colorspace="sRGB" if space in _SRGB else ("raw" if space else "auto"), weight=weight,
-                      origin=f"<{image.getNamePath()}.file> in {quote_path(path)}")
+        raise InputError(f"image node <{node.getNamePath()}> in {quote_path(path)} names no file; fix the document.")
+    resolved = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(path)), file_input.getActiveFilePrefix() + authored))
+    if not os.path.isfile(resolved):
+        raise InputError(f"texture {quote_path(resolved)} (from <{node.getNamePath()}.file> in {quote_path(path)}) "
+                         "does not exist; fix the document's file or fileprefix.")
+    space = file_input.getActiveColorSpace() or ""
+    return resolved, "sRGB" if space in _SRGB else "raw"
 
 
 _LIBRARY: list = []
@@ -134,22 +158,6 @@ def _library_default(shader, name: str) -> float:
     nodedef = _LIBRARY[0].getNodeDef(shader.getNodeDefString() or f"ND_{shader.getCategory()}_surfaceshader")
     value = nodedef.getInput(name).getValue() if nodedef is not None and nodedef.getInput(name) is not None else None
     return float(value) if value is not None else _COLOUR[shader.getCategory()][2]
-
-
-def _image_behind(inp):
-    """The image or tiledimage node an input reads, through a node graph's output, or None."""
-    node = inp.getConnectedNode()
-    if node is None:
-        graph_name = inp.getNodeGraphString()
-        if graph_name:
-            graph = inp.getDocument().getNodeGraph(graph_name)
-            out = graph.getOutput(inp.getOutputString()) if graph is not None else None
-            node = out.getConnectedNode() if out is not None else None
-    if node is None:
-        return None
-    if node.getCategory() in ("image", "tiledimage"):
-        return node
-    return None
 
 
 @dataclass(frozen=True)
@@ -206,20 +214,11 @@ def material_inputs(path: str, name: str, where: str, names_by_id: dict, types: 
             scale, bias = (2.0, 2.0, 2.0, 1.0), (-1.0, -1.0, -1.0, 0.0)
             node = node.getInput("in").getConnectedNode() if node.getInput("in") is not None else None
         if node is not None and node.getCategory() in ("image", "tiledimage"):
-            file_input = node.getInput("file")
-            authored = file_input.getValueString() if file_input is not None else ""
-            if not authored:
-                raise InputError(f"image node <{node.getNamePath()}> in {quote_path(path)} names no file; fix the document.")
-            resolved = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(path)),
-                                                     file_input.getActiveFilePrefix() + authored))
-            if not os.path.isfile(resolved):
-                raise InputError(f"texture {quote_path(resolved)} (from <{node.getNamePath()}.file> in {quote_path(path)}) "
-                                 "does not exist; fix the document's file or fileprefix.")
-            space = file_input.getActiveColorSpace() or ""
+            resolved, space = _image_file(node, path)
             if weight != 1.0:
                 scale = tuple(v * weight for v in scale[:3]) + scale[3:]
                 bias = tuple(v * weight for v in bias[:3]) + bias[3:]
-            out.append(MtlxInput(name=preview, file=resolved, colorspace="sRGB" if space in _SRGB else "raw",
+            out.append(MtlxInput(name=preview, file=resolved, colorspace=space,
                                  output="r" if mx_type == "float" else "rgb", scale=scale, bias=bias))
             continue
         if node is not None:
