@@ -22,6 +22,8 @@ import contextlib
 import os
 import threading
 
+import numpy as np
+
 try:
     from . import _native
 except ImportError as exc:  # pragma: no cover - an install without its build step
@@ -32,12 +34,9 @@ except ImportError as exc:  # pragma: no cover - an install without its build st
 _local = threading.local()
 
 
-def _c(array):
-    """An input as the kernels read it: C-contiguous (itself when it already is; a copy of a
-    strided view otherwise). Outputs are never copied: the kernels refuse one that is not."""
-    import numpy as np
-
-    return np.ascontiguousarray(array)
+#: an input as the kernels read it: C-contiguous (itself when it already is; a copy of a strided
+#: view otherwise). Outputs are never copied: the kernels refuse one that is not.
+_c = np.ascontiguousarray
 
 
 def thread_count() -> int:

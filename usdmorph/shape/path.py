@@ -149,10 +149,18 @@ class ArapPath:
         import os
         from concurrent.futures import ThreadPoolExecutor
 
+        from .. import _kernels
+
         frames = frames_of(start, end)
         workers = max(1, min(len(frames), threads or os.cpu_count() or 1))
+        cap = _kernels.thread_count()  # the caller's kernel threads hold in the pool's threads too
+
+        def frame(f):
+            with _kernels.threads(cap):
+                return self.at((f - start) / (end - start))
+
         with ThreadPoolExecutor(max_workers=workers) as pool:
-            points = list(pool.map(lambda f: self.at((f - start) / (end - start)), frames))
+            points = list(pool.map(frame, frames))
         return list(zip(frames, points))
 
     def at(self, t: float) -> np.ndarray:
