@@ -61,7 +61,7 @@ def main() -> int:
     work = tempfile.mkdtemp(prefix="bench-run-")
     out, report = os.path.join(work, "m.usdc"), os.path.join(work, "r.json")
     command = [sys.executable, "-m", "usdmorph", source, target, "-o", out, "--force", "--report", report, "-q"]
-    subprocess.run(command, check=True)  # once to warm the caches (numba's, the disk's)
+    subprocess.run(command, check=True)  # once to warm the disk cache
 
     counts, shared = _stage_uvs(out)
     tris = triangulate(counts)
