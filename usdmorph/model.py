@@ -103,6 +103,37 @@ class FaceSubset:
 
 
 @dataclass(frozen=True)
+class Look:
+    """What some faces of an input wear: the material a renderer shows there (a ``materialBind``
+    GeomSubset's, else the mesh's own), as its colour texture and its other inputs.
+
+    faces : (k,) int64, sorted, the faces (of the whole side: every part's, in order) it covers.
+    """
+
+    faces: np.ndarray
+    texture: TextureRef
+    material: tuple = ()  # MaterialInput, the surface's other inputs that are authored
+    binding: str = ""  # what binds it: the material's path and the prim bound (for the log)
+
+
+@dataclass(frozen=True)
+class Part:
+    """One mesh of a side read as a whole asset: its path below the asset's root (the output's
+    mesh is named after it), the ranges of the side's points, faces and face-vertex corners it
+    holds, and what only it has (subdivision scheme, GeomSubsets with faces counted in the part).
+    """
+
+    name: str  # "ambulance/geo": the prim path below the read root
+    prim_path: str
+    points: tuple[int, int]
+    faces: tuple[int, int]
+    corners: tuple[int, int]
+    subdivision_scheme: str = "catmullClark"
+    subsets: tuple = ()  # FaceSubset, faces counted from the part's first face
+    reversed: bool = False  # its faces' corners were reversed to the side's orientation
+
+
+@dataclass(frozen=True)
 class MeshData:
     """One input mesh, read at one time code, in world space.
 
@@ -129,6 +160,14 @@ class MeshData:
     transform_time: str = ""  # when it was read ("default", "1", "1 (first time sample)")
     variants: tuple = ()  # ((set, name), ...) the variant selections in force on the mesh and its ancestors
     subsets: tuple = ()  # FaceSubset, the mesh's face GeomSubsets in prim order
+    #: Look, per face the material a renderer shows when the faces wear more than one (each
+    #: read as authored; ``material/bake.py`` bakes them into one atlas); () when every face
+    #: wears ``texture`` and ``material``
+    looks: tuple = ()
+    #: Part, the meshes of a side read as one surface (a whole asset); () for one mesh
+    parts: tuple = ()
+    #: TextureRef, what the side's looks were baked from (the files the digest covers); ()
+    baked_from: tuple = ()
 
 
 @dataclass(frozen=True)

@@ -219,11 +219,23 @@ def _under_lock(source: str, target: str, output: str, o: MorphOptions, scratch:
     schedule.enter(_kernels.threads(o.run.threads))  # the cap is per thread: the map's thread sets its own
     for note in notes:
         log.warning("%s", note)
+    src, tgt = (bake_side(mesh, role, o.textures, scratch, timer) for role, mesh in (("source", src), ("target", tgt)))
     commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], o.run.force)
     # the verifier's interpreter and libraries load while this process builds the shared map,
     # on the core that map leaves idle (not while the EXRs are encoded, which need both)
     verifier = schedule.own(Child("usdmorph.write.verify", nice=VERIFIER_NICE)) if o.run.isolate else None
     return _steps(output, o, RunState(scratch, timer, schedule, verifier, o.run.threads), src, tgt)
+
+
+def bake_side(mesh: MeshData, role: str, o: TextureOptions, scratch: str, timer) -> MeshData:
+    """A side whose faces wear several materials (GeomSubsets, several meshes) baked into one
+    atlas of one colour texture and one texture per other input (``material/bake.py``)."""
+    from .material.bake import bake_looks, needs_bake
+
+    if not needs_bake(mesh):
+        return mesh
+    with timer.step(f"bake_{role}", f"baking the {role}'s {len(mesh.looks)} materials into one atlas"):
+        return bake_looks(mesh, role, scratch, filter=o.filter)
 
 
 def _steps(output: str, o: MorphOptions, run: RunState, src: MeshData, tgt: MeshData) -> MorphResult:
@@ -246,7 +258,8 @@ def _steps(output: str, o: MorphOptions, run: RunState, src: MeshData, tgt: Mesh
 
             grids = {**decoded.grids, "shared": np.array(shared.grid, dtype=np.float64)}
             write_debug_images(o.run.debug_images, src, tgt, decoded.source, decoded.target, shared.uv, inputs.tris,
-                               warped.colour, extra=warped.extra, grids=grids)
+                               warped.colour, extra=warped.extra, grids=grids,
+                               target_tris=triangulate(tgt.face_counts) if inputs.match else None)
     result = reporting.morph_report(output, inputs, decoded, shared, warped, textures, o, written)
     result.update(timings_s=timer.times, job_digest=job_digest, path=shape.figures,
                   correspondence=inputs.match.figures if inputs.match else {"method": "index"})
@@ -506,7 +519,8 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
         with timer.step("verify", "verifying the written files in a fresh process"):
             staged = [os.path.join(staging.texture_dir, n) for n in files]
             check = dict(stage_path=staging.stage_path, textures=staged, size=(shared.size, shared.size),
-                         samples=0 if plan.encoding == "blendshape" else len(plan.samples()))
+                         samples=0 if plan.encoding == "blendshape" else len(plan.samples()),
+                         meshes=len(src.parts) or 1)
             if verifier is not None:
                 check["threads"] = o.run.threads  # a fresh process: OpenEXR's default is one thread
                 verifier.call("verify_staged", check, what="verifying", path=output,

@@ -88,7 +88,7 @@ def test_output_equal_to_an_input_is_refused(tmp_path, samples, capsys):
     [
         (["--source-prim", "/World/Head"], 66, ["no prim at </World/Head>", "box.usda", "</Box/Mesh>", "--source-prim"]),
         (["--source-prim", "World/Head"], 64, ["not an absolute prim path"]),
-        (["--source-prim", "/Box"], 65, ["</Box>", "not a Mesh", "</Box/Mesh>"]),
+        (["--source-prim", "/Box/Looks/Paint"], 65, ["</Box/Looks/Paint>", "no mesh below", "</Box/Mesh>"]),
         (["--uv-primvar", "uv"], 65, ["no primvars:uv", "box.usda", "<"]),
         (["--frames", "10:1"], 64, ["START < END"]),
         (["--frames", "ten"], 64, ["START:END"]),
@@ -139,12 +139,14 @@ def test_topology_mismatch(tmp_path, capsys):
     _assert_one_line_error(err, code, 64, "--landmarks", "--correspondence surface")
 
 
-def test_several_meshes_need_a_prim(tmp_path, capsys):
+def test_every_mesh_is_read_and_a_bad_one_is_named(tmp_path, capsys):
+    """A layer's meshes are all read (a whole asset): a second mesh with no faces is refused by
+    name; naming the good mesh with --source-prim morphs it alone."""
     p, c, i, uv = grid_mesh(2, 2)
     tex = write_texture(str(tmp_path / "t.exr"), analytic_image(16))
     a = write_mesh_layer(str(tmp_path / "a.usda"), p, c, i, uv, None, "vertex", tex, extra_meshes=("Hat",))
     code, _o, err = run([a, a, "-o", tmp_path / "m.usdc"], capsys)
-    _assert_one_line_error(err, code, 65, "2 meshes", "</World/Mesh>", "</World/Hat>", "--source-prim")
+    _assert_one_line_error(err, code, 65, "</World/Hat>", "faceVertexCounts")
     code, _o, err = run([a, a, "-o", tmp_path / "m.usdc", "--source-prim", "/World/Mesh", "--target-prim", "/World/Mesh", "-q"], capsys)
     assert code == 0, err
 

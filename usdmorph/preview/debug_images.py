@@ -12,18 +12,22 @@ from .pictures import display_rgb, draw_uv_layout, side_by_side
 
 
 def write_debug_images(folder: str, src: MeshData, tgt: MeshData, src_img: Image, tgt_img: Image,
-                       shared: SharedUV, tris, warped: dict, size: int = 512, extra=(), grids=None) -> list[str]:
+                       shared: SharedUV, tris, warped: dict, size: int = 512, extra=(), grids=None,
+                       target_tris=None) -> list[str]:
     """The pictures a person checks first: the three UV layouts over their textures, the
     warped textures (with the shared map over them, and as written: ``<role>_warped.png``), and
     each other textured input of the material warped (``<input>_source.png``,
-    ``<input>_target.png``; data inputs shown as stored, 0 black and 1 white)."""
+    ``<input>_target.png``; data inputs shown as stored, 0 black and 1 white). ``target_tris``:
+    the target's own triangulation where its topology is not the source's."""
     os.makedirs(folder, exist_ok=True)
     grids = grids or {"source": 1.0, "target": 1.0}
     s_tri = src.uv.corners()[tris.corners] / grids["source"]  # a UDIM map drawn over its mosaic
-    t_tri = tgt.uv.corners()[tris.corners] / grids["target"]
+    own = target_tris if target_tris is not None else tris
+    t_tri = tgt.uv.corners()[own.corners] / grids["target"]
     u_tri = shared.corners()[tris.corners] / grids.get("shared", 1.0)  # UDIM tiles drawn side by side
     aspect = warped["source"].shape[1] / warped["source"].shape[0]
-    s_val, t_val, u_val = (x[tris.corners] for x in (src.uv.corner_index, tgt.uv.corner_index, shared.corner_index))
+    s_val, u_val = (x[tris.corners] for x in (src.uv.corner_index, shared.corner_index))
+    t_val = tgt.uv.corner_index[own.corners]
     pics = {
         "source_uv.png": draw_uv_layout(display_rgb(src_img.pixels, src_img.channels), s_tri, size, s_val,
                                         src_img.width / src_img.height),

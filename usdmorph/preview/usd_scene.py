@@ -56,10 +56,30 @@ def read_scene(stage_path: str, fractions: list[float]) -> dict:
         raise InputError(f"cannot open {quote_path(stage_path)} as a USD stage; give a stage written by usdmorph morph.")
     meshes = [p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
     morphs = [p for p in meshes if "TextureMorphAPI" in p.GetAppliedSchemas()] or meshes
-    if len(morphs) != 1:
-        raise InputError(f"{quote_path(stage_path)} holds {len(morphs)} morph meshes; preview renders a stage "
-                         "written by usdmorph morph (one mesh with TextureMorphAPI).")
-    prim = morphs[0]
+    if not morphs:
+        raise InputError(f"{quote_path(stage_path)} holds no mesh; give a stage written by usdmorph morph.")
+    if len(morphs) > 1:  # a whole asset's meshes: one surface, one material
+        return _joined([read_scene_mesh(stage, stage_path, p, fractions) for p in morphs])
+    return read_scene_mesh(stage, stage_path, morphs[0], fractions)
+
+
+def _joined(scenes: list[dict]) -> dict:
+    """Several meshes of one morph (a whole asset's) as one: faces after faces, st per corner."""
+    first = scenes[0]
+    counts, indices, st, offset = [], [], [], 0
+    for sc in scenes:
+        counts.append(sc["counts"])
+        indices.append(sc["indices"] + offset)
+        st.append(sc["st"] if sc["st_interpolation"] == "faceVarying" else sc["st"][sc["indices"]])
+        offset += len(sc["frames"][0]["points"])
+    frames = [dict(f, points=np.concatenate([sc["frames"][k]["points"] for sc in scenes]))
+              for k, f in enumerate(first["frames"])]
+    return dict(first, prim=f"{first['prim']} and {len(scenes) - 1} more meshes", counts=np.concatenate(counts),
+                indices=np.concatenate(indices), st=np.concatenate(st), st_interpolation="faceVarying", frames=frames)
+
+
+def read_scene_mesh(stage, stage_path: str, prim, fractions: list[float]) -> dict:
+    """``read_scene`` for one mesh ``prim`` of the stage (its points in world space)."""
     where = f"<{prim.GetPath()}> in {quote_path(stage_path)}"
     mesh = UsdGeom.Mesh(prim)
     counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get(), dtype=np.int64)
@@ -83,8 +103,9 @@ def read_scene(stage_path: str, fractions: list[float]) -> dict:
     frames = []
     for f in fractions:
         t = start + f * (end - start)
-        frames.append({"fraction": float(f), "time": float(t),
-                       "points": np.asarray(mesh.GetPointsAttr().Get(t), dtype=np.float64),
+        xf = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(t), dtype=np.float64)
+        points = np.asarray(mesh.GetPointsAttr().Get(t), dtype=np.float64) @ xf[:3, :3] + xf[3, :3]
+        frames.append({"fraction": float(f), "time": float(t), "points": points,
                        "weight": _weight(mix, material, t)})
     return {
         "prim": str(prim.GetPath()), "counts": counts, "indices": indices, "st": st,

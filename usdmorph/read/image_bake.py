@@ -27,7 +27,7 @@ BAKE_SIZE = 1024
 def bake_constant(colour, folder: str, name: str) -> str:
     """A 4 x 4 float EXR of one linear RGB ``colour`` in ``folder``; returns its path."""
     pixels = np.broadcast_to(np.asarray(colour, dtype=np.float32)[:3], (4, 4, 3))
-    return _write(os.path.join(folder, name), pixels)
+    return write_float_exr(os.path.join(folder, name), pixels)
 
 
 def bake_corners(corner_st: np.ndarray, corner_rgb: np.ndarray, face_counts: np.ndarray, folder: str, name: str,
@@ -44,10 +44,12 @@ def bake_corners(corner_st: np.ndarray, corner_rgb: np.ndarray, face_counts: np.
         pixels[hit] = np.einsum("kj,kjc->kc", bary[hit].astype(np.float64), rgb).astype(np.float32)
         if not hit.all():
             gutter.dilate(pixels, gutter.nearest_known(hit))
-    return _write(os.path.join(folder, name), pixels)
+    return write_float_exr(os.path.join(folder, name), pixels)
 
 
-def _write(path: str, pixels: np.ndarray) -> str:
+def write_float_exr(path: str, pixels: np.ndarray) -> str:
+    """``pixels`` (h, w, c) as a zip-compressed float EXR at ``path`` (its folder made); returns
+    the path."""
     os.makedirs(os.path.dirname(path), exist_ok=True)
     h, w, c = pixels.shape
     out = oiio.ImageOutput.create(path)

@@ -237,7 +237,13 @@ _UV_READERS = ("UsdPrimvarReader_float2", "ND_geompropvalue_vector2", "ND_texcoo
 def texture_uv_set(prim: Usd.Prim) -> str | None:
     """The UV set the colour texture of the material bound to ``prim`` reads: the primvar its
     ``st`` (MaterialX: ``texcoord``) input's reader names (``varname``, ``geomprop``); None when
-    the material does not say (no material, no texture, an unconnected or unnamed reader)."""
+    the material does not say (no material, no texture, an unconnected or unnamed reader).
+    A mesh with no material of its own answers with its first ``materialBind`` GeomSubset's."""
+    if prim.IsA(UsdGeom.Mesh) and not UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()[0]:
+        for subset in UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets():
+            named = texture_uv_set(subset.GetPrim())
+            if named:
+                return named
     try:
         surface = _surface_of(prim, "", "")
         tex, _output = _uv_texture(surface, "diffuseColor")
@@ -267,17 +273,19 @@ _DIFFUSE_DEFAULT = (0.18, 0.18, 0.18)
 _MTLX_BASE_DEFAULT = (0.8, 0.8, 0.8)
 
 
-def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = None, bake=None) -> TextureRef:
+def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = None, bake=None,
+                 binding: Usd.Prim | None = None) -> TextureRef:
     """The colour texture of the material bound to ``prim``: UsdPreviewSurface
     ``inputs:diffuseColor`` <- UsdUVTexture ``inputs:file``. A colour no texture holds is baked
     into one (``read/image_bake``) when ``bake`` = (corner st (c, 2), face counts, time code)
     and ``scratch`` are given: a constant (authored, else the shader's default) or a primvar
-    read by a ``UsdPrimvarReader_float3`` (``displayColor``), of any interpolation."""
+    read by a ``UsdPrimvarReader_float3`` (``displayColor``), of any interpolation.
+    ``binding``: the prim whose bound material is read (a GeomSubset of the mesh), else ``prim``."""
     flag = f"--{role}-texture"
-    document = mtlx_binding(prim)
+    document = mtlx_binding(binding or prim)
     if document is not None:  # bound into a MaterialX document USD could not compose
         return _document_colour(document, where, role, scratch)
-    surface = _surface_of(prim, where, flag)
+    surface = _surface_of(binding or prim, where, flag)
     colour = surface.own_name("diffuseColor")
     tex, _output = _uv_texture(surface, "diffuseColor", where)
     kind = tex.GetIdAttr().Get() if tex else None
@@ -429,16 +437,17 @@ def _vec4(tex: UsdShade.Shader, name: str, default: float) -> tuple[float, float
 
 
 def read_material_inputs(prim: Usd.Prim, where: str, role: str, scratch: str | None = None,
-                         notes: list[str] | None = None) -> tuple[MaterialInput, ...]:
+                         notes: list[str] | None = None, binding: Usd.Prim | None = None) -> tuple[MaterialInput, ...]:
     """The bound UsdPreviewSurface's other inputs (``model.SURFACE_INPUTS``) that are authored:
     textured (UsdUVTexture: file, output, scale, bias, wrap) or constant. An opacity taken from
-    the diffuse texture's alpha travels with that texture instead."""
+    the diffuse texture's alpha travels with that texture instead. ``binding``: the prim whose
+    bound material is read (a GeomSubset of the mesh), else ``prim``."""
     flag = f"--{role}-texture"
-    document = mtlx_binding(prim)
+    document = mtlx_binding(binding or prim)
     if document is not None:
         return _document_inputs(document, where)
     try:
-        surface = _surface_of(prim, where, flag)
+        surface = _surface_of(binding or prim, where, flag)
     except InputError:
         return ()
     diffuse_tex, _ = _uv_texture(surface, "diffuseColor", where)

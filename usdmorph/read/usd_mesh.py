@@ -11,13 +11,13 @@ import dataclasses
 import os
 
 import numpy as np
-from pxr import Sdf, Tf, Usd, UsdGeom
+from pxr import Sdf, Tf, Usd, UsdGeom, UsdShade
 
 from ..errors import InputError, exception_text, library_text, quote_path
 from ..mesh import check_mesh, convert_frame
-from ..model import FaceSubset, MeshData, TextureRef, UVSet
-from .usd_material import find_texture, read_material_inputs, texture_uv_set
-from .usd_stage import check_composition, find_mesh, open_stage, start_usd, variant_selections
+from ..model import FaceSubset, Look, MeshData, Part, TextureRef, UVSet
+from .usd_material import find_texture, mtlx_binding, read_material_inputs, texture_uv_set
+from .usd_stage import check_composition, find_meshes, open_stage, start_usd, variant_selections
 
 
 def _time_for(attr: Usd.Attribute, time: float | None) -> tuple[Usd.TimeCode, str]:
@@ -125,10 +125,14 @@ def read_inputs(source: str, target: str, source_prim: str | None, target_prim: 
             if key not in stages:
                 stages[key] = open_stage(path, role, notes, variants)
             stage = stages[key]
-            prim = find_mesh(stage, path, prim_path, role)
-            check_composition(stage, path, prim)
-            mesh = read_mesh(stage, path, prim, role, time=time, uv_primvar=uv_primvar,
-                             texture_override=texture, texture_color_space=space, scratch=scratch, notes=notes)
+            prims = find_meshes(stage, path, prim_path, role, notes)
+            parts = []
+            for prim in prims:
+                check_composition(stage, path, prim)
+                parts.append(read_mesh(stage, path, prim, role, time=time, uv_primvar=uv_primvar,
+                                       texture_override=texture, texture_color_space=space, scratch=scratch,
+                                       notes=notes))
+            mesh = parts[0] if len(parts) == 1 else combine_parts(parts, _read_root(stage, prim_path), role)
         except Tf.ErrorException as exc:  # values of a crate are decoded lazily: damage shows here
             raise InputError(f"{role} layer {quote_path(path)} is damaged: {exception_text(exc)}; re-export it.") from None
         except UnicodeDecodeError:  # a name, token or string whose bytes are not UTF-8
@@ -144,6 +148,79 @@ def read_inputs(source: str, target: str, source_prim: str | None, target_prim: 
     converted, note = convert_frame(tgt.points, tgt.up_axis, tgt.meters_per_unit, src.up_axis, src.meters_per_unit)
     tgt = dataclasses.replace(tgt, points=converted, conversion=note)
     return src, tgt, notes
+
+
+def _read_root(stage: Usd.Stage, prim_path: str | None) -> str:
+    """The prim the side's meshes were found under: the one named, else the default prim, else
+    the pseudo-root (its parts are named by their paths below it)."""
+    if prim_path:
+        return prim_path
+    default = stage.GetDefaultPrim()
+    return str(default.GetPath()) if default else "/"
+
+
+def _reversal(face_counts: np.ndarray) -> np.ndarray:
+    """(c,) the corner order that reverses every face's winding, keeping its first corner."""
+    starts = np.repeat(np.concatenate([[0], np.cumsum(face_counts)[:-1]]), face_counts)
+    within = np.arange(int(face_counts.sum())) - starts
+    counts = np.repeat(face_counts, face_counts)
+    return starts + np.where(within == 0, 0, counts - within)
+
+
+def _look_key(look: Look) -> tuple:
+    """What a look shows, whoever binds it: its textures' files and settings and its inputs'
+    values (two wheels' copies of one material are one look), not where they were found."""
+    def plain(ref):
+        return dataclasses.replace(ref, origin="", identifier="") if ref is not None else None
+
+    return plain(look.texture), tuple(dataclasses.replace(m, texture=plain(m.texture)) for m in look.material)
+
+
+def combine_parts(meshes: list[MeshData], root: str, role: str) -> MeshData:
+    """The meshes of one side (each in world space) as one surface: points, faces and UVs one
+    after another (a part's faces are turned to the first part's orientation where theirs
+    differs), every part's looks with their faces counted on the whole, and ``parts`` saying
+    where each mesh lies in it. Looks that are the same material collapse into one; one look
+    left is the side's texture and material, as for one mesh."""
+    first = meshes[0]
+    points, counts, indices, uv_values, uv_index, looks, parts = [], [], [], [], [], [], []
+    p0 = f0 = c0 = v0 = 0
+    for mesh in meshes:
+        n, nf, nc = len(mesh.points), len(mesh.face_counts), len(mesh.face_indices)
+        face_indices, corner_index = mesh.face_indices, mesh.uv.corner_index
+        turned = mesh.orientation != first.orientation
+        if turned:
+            order = _reversal(mesh.face_counts)
+            face_indices, corner_index = face_indices[order], corner_index[order]
+        points.append(mesh.points)
+        counts.append(mesh.face_counts)
+        indices.append(face_indices + p0)
+        uv_values.append(mesh.uv.values)
+        uv_index.append(corner_index + v0)
+        own = mesh.looks or (Look(faces=np.arange(nf, dtype=np.int64), texture=mesh.texture, material=mesh.material,
+                                  binding=f"<{mesh.prim_path}>"),)
+        looks += [dataclasses.replace(look, faces=look.faces + f0) for look in own]
+        name = mesh.prim_path[len(root):].lstrip("/") if mesh.prim_path.startswith(root.rstrip("/") + "/") else mesh.prim_path.lstrip("/")
+        parts.append(Part(name=name, prim_path=mesh.prim_path, points=(p0, p0 + n), faces=(f0, f0 + nf),
+                          corners=(c0, c0 + nc), subdivision_scheme=mesh.subdivision_scheme, subsets=mesh.subsets,
+                          reversed=turned))
+        p0, f0, c0, v0 = p0 + n, f0 + nf, c0 + nc, v0 + len(mesh.uv.values)
+    merged: dict = {}
+    for look in looks:  # one look per material: the same texture and inputs wherever it is bound
+        key = _look_key(look)
+        merged[key] = merged[key] + [look] if key in merged else [look]
+    looks = [dataclasses.replace(group[0], faces=np.sort(np.concatenate([g.faces for g in group])),
+                                 binding=", ".join(dict.fromkeys(g.binding for g in group)))
+             for group in merged.values()]
+    interpolation = first.uv.interpolation if all(m.uv.interpolation == first.uv.interpolation for m in meshes) \
+        else "faceVarying"
+    uv = UVSet(name=first.uv.name, values=np.concatenate(uv_values), corner_index=np.concatenate(uv_index),
+               interpolation=interpolation)
+    return dataclasses.replace(
+        first, prim_path=root, points=np.concatenate(points), face_counts=np.concatenate(counts),
+        face_indices=np.concatenate(indices), uv=uv, texture=looks[0].texture,
+        material=looks[0].material if len(looks) == 1 else (), transform=(), subsets=(),
+        looks=tuple(looks) if len(looks) > 1 else (), parts=tuple(parts))
 
 
 def _world_transform(prim: Usd.Prim, tc: Usd.TimeCode) -> tuple[np.ndarray, str]:
@@ -231,14 +308,20 @@ def read_mesh(
     if skinned and notes is not None:  # kept, not refused: the rest pose is a fine end of a morph
         notes.append(f"mesh {where} is bound to UsdSkel ({', '.join(skinned)}): it is read as its own points at "
                      f"{time_text}, its skinning and blend shapes are not evaluated or carried into the morph")
-    material = read_material_inputs(prim, where, role, scratch, notes)
+    subsets = _read_subsets(mesh, tc, len(counts), where)
+    looks: tuple = ()
     if texture_override:
+        material = read_material_inputs(prim, where, role, scratch, notes)
         texture = TextureRef(resolved=texture_override, authored=texture_override, origin=f"--{role}-texture",
                              color_space=texture_color_space or "auto")
     else:
-        texture = find_texture(prim, where, role, scratch, bake=(uv.corners(), counts, tc))
+        looks = _read_looks(prim, path, where, role, scratch, (uv.corners(), counts, tc), len(counts), notes)
         if texture_color_space:
-            texture = dataclasses.replace(texture, color_space=texture_color_space)
+            looks = tuple(dataclasses.replace(look, texture=dataclasses.replace(look.texture, color_space=texture_color_space))
+                          for look in looks)
+        texture, material = looks[0].texture, looks[0].material
+        if len(looks) == 1:
+            looks = ()
     meters_per_unit = float(UsdGeom.GetStageMetersPerUnit(stage))
     if not (np.isfinite(meters_per_unit) and meters_per_unit > 0):  # found by fuzzing: 0 divides
         raise InputError(f"{role} layer {quote_path(path)} has metersPerUnit {meters_per_unit:g}; set a positive value "
@@ -263,8 +346,77 @@ def read_mesh(
         transform=transform,
         transform_time=transform_time,
         variants=variant_selections(prim),
-        subsets=_read_subsets(mesh, tc, len(counts), where),
+        subsets=subsets,
+        looks=looks,
     )
+
+
+#: the colour of faces no material is bound to: UsdPreviewSurface's diffuseColor default, as
+#: renderers draw them
+UNBOUND_COLOUR = (0.18, 0.18, 0.18)
+
+
+def _read_looks(prim: Usd.Prim, path: str, where: str, role: str, scratch: str | None, bake, face_count: int,
+                notes: list[str] | None) -> tuple[Look, ...]:
+    """What every face of the mesh wears: each ``materialBind`` GeomSubset's bound material on
+    its faces (a face in two such subsets takes the first), the mesh's own on the faces no
+    subset binds; one look when all are one material. Faces with no material at all take
+    UsdPreviewSurface's default colour, as renderers draw them (a note says so); a mesh with no
+    material anywhere is refused as before (``find_texture``'s message)."""
+    api = UsdShade.MaterialBindingAPI(prim)
+    taken = np.zeros(face_count, dtype=bool)
+    found = []  # (material key, binding prim, faces)
+    for subset in api.GetMaterialBindSubsets():
+        sprim = subset.GetPrim()
+        material, _ = UsdShade.MaterialBindingAPI(sprim).ComputeBoundMaterial()
+        document = mtlx_binding(sprim)
+        if not material and document is None:
+            continue
+        faces = np.unique(np.asarray(subset.GetIndicesAttr().Get(bake[2]) or [], dtype=np.int64))
+        faces = faces[(faces >= 0) & (faces < face_count)]  # out of range: refused by _read_subsets
+        faces = faces[~taken[faces]]
+        taken[faces] = True
+        if len(faces):
+            key = str(material.GetPath()) if material else f"{document[0]}:{document[1]}"
+            found.append((key, sprim, faces))
+    own_material = api.ComputeBoundMaterial()[0]
+    own = str(own_material.GetPath()) if own_material else (
+        ":".join(mtlx_binding(prim)) if mtlx_binding(prim) else None)
+    rest = np.nonzero(~taken)[0]
+    if not found or (own is not None and {k for k, _p, _f in found} == {own}):
+        texture = find_texture(prim, where, role, scratch, bake=bake)
+        return (Look(faces=np.arange(face_count, dtype=np.int64), texture=texture,
+                     material=read_material_inputs(prim, where, role, scratch, notes), binding=own or ""),)
+    groups: dict = {}
+    for key, sprim, faces in found:
+        groups.setdefault(key, []).append((sprim, faces))
+    looks = []
+    for key, members in groups.items():
+        sprim = members[0][0]
+        at = f"{quote_path(path)} <{sprim.GetPath()}>"
+        looks.append(Look(faces=np.sort(np.concatenate([f for _p, f in members])),
+                          texture=find_texture(prim, at, role, scratch, bake=bake, binding=sprim),
+                          material=read_material_inputs(prim, at, role, scratch, notes, binding=sprim),
+                          binding=f"{key} (GeomSubset {', '.join(p.GetName() for p, _f in members)})"))
+    if len(rest):
+        if own is not None:
+            looks.append(Look(faces=rest, texture=find_texture(prim, where, role, scratch, bake=bake),
+                              material=read_material_inputs(prim, where, role, scratch, notes), binding=own))
+        elif scratch:
+            from .image_bake import bake_constant
+
+            baked = bake_constant(UNBOUND_COLOUR, os.path.join(scratch, f"baked-{role}"), "unbound.exr")
+            looks.append(Look(faces=rest, texture=TextureRef(resolved=baked, authored="", color_space="raw",
+                                                             origin=f"no material bound to {len(rest)} faces of mesh {where} "
+                                                                    "(UsdPreviewSurface's default colour, baked)",
+                                                             identifier=path),
+                              binding="(no material)"))
+            if notes is not None:
+                notes.append(f"mesh {where}: {len(rest)} of its {face_count} faces have no material bound (neither the "
+                             "mesh nor a GeomSubset binds one); they take UsdPreviewSurface's default colour 0.18")
+    if len(looks) == 1:
+        return (dataclasses.replace(looks[0], faces=np.arange(face_count, dtype=np.int64)),)
+    return tuple(looks)
 
 
 def _read_subsets(mesh: UsdGeom.Mesh, tc: Usd.TimeCode, face_count: int, where: str) -> tuple[FaceSubset, ...]:

@@ -154,9 +154,55 @@ def _list(prims: list[Usd.Prim], limit: int = 8) -> str:
 
 
 def find_mesh(stage: Usd.Stage, path: str, prim_path: str | None, role: str) -> Usd.Prim:
-    """The mesh to morph: ``prim_path`` if given, else the single Mesh under the defaultPrim,
-    else the single Mesh in the stage."""
+    """The one mesh ``find_meshes`` finds; a side of several meshes is an ``InputError``
+    naming them (for callers that morph one mesh)."""
+    prims = find_meshes(stage, path, prim_path, role)
+    if len(prims) != 1:
+        raise InputError(f"{role} layer {quote_path(path)} holds {len(prims)} meshes: {_list(prims)}; "
+                         f"choose one with --{role}-prim.")
+    return prims[0]
+
+
+def _renderable(stage: Usd.Stage, root: Usd.Prim | None, notes: list[str] | None, where: str) -> list[Usd.Prim]:
+    """The meshes under ``root`` (the whole stage when None) that a render shows: purpose
+    default or render, not invisible; a PointInstancer's prototypes are left out (they are
+    drawn only through it, at its instances). What is left out is said in ``notes``."""
+    prims = Usd.PrimRange(root, Usd.TraverseInstanceProxies()) if root else Usd.PrimRange.Stage(
+        stage, Usd.TraverseInstanceProxies())
+    out, skipped, instancers = [], [], []
+    it = iter(prims)
+    for p in it:
+        if p.IsA(UsdGeom.PointInstancer):
+            instancers.append(p)
+            it.PruneChildren()
+            continue
+        if not p.IsA(UsdGeom.Mesh):
+            continue
+        image = UsdGeom.Imageable(p)
+        purpose = image.ComputePurpose()
+        if purpose not in (UsdGeom.Tokens.default_, UsdGeom.Tokens.render):
+            skipped.append(f"<{p.GetPath()}> (purpose {purpose})")
+        elif image.ComputeVisibility() == UsdGeom.Tokens.invisible:
+            skipped.append(f"<{p.GetPath()}> (invisible)")
+        else:
+            out.append(p)
+    if notes is not None and out:
+        if skipped:
+            notes.append(f"{where}: {len(skipped)} meshes a render does not show are left out: "
+                         + ", ".join(skipped[:8]) + (" ..." if len(skipped) > 8 else ""))
+        if instancers:
+            notes.append(f"{where}: point instancers are not morphed (their prototypes are drawn only at their "
+                         f"instances): {_list(instancers)} left out")
+    return out
+
+
+def find_meshes(stage: Usd.Stage, path: str, prim_path: str | None, role: str,
+                notes: list[str] | None = None) -> list[Usd.Prim]:
+    """The meshes to morph, as one surface: ``prim_path``'s when given (the mesh it names, or every
+    mesh below it that a render shows), else every such mesh below the default prim, else in the
+    whole stage (``_renderable``)."""
     flag = f"--{role}-prim"
+    where = f"{role} layer {quote_path(path)}"
     if prim_path:
         if not Sdf.Path.IsValidPathString(prim_path) or not Sdf.Path(prim_path).IsAbsolutePath() or not Sdf.Path(prim_path).IsPrimPath():
             raise UsageError(f"{flag} {prim_path!r} is not an absolute prim path; write it like /World/Cat.")
@@ -168,26 +214,27 @@ def find_mesh(stage: Usd.Stage, path: str, prim_path: str | None, role: str) -> 
             if variants:
                 hint += f"; it may be in an unselected variant ({variants}): select it in the layer"
             raise InputNotFoundError(f"no prim at <{prim_path}> in {quote_path(path)}; {hint}. Pass one with {flag}.")
-        if not prim.IsA(UsdGeom.Mesh):
+        if prim.IsA(UsdGeom.Mesh):
+            return [prim]
+        found = _renderable(stage, prim, notes, where)
+        if not found:
             meshes = _meshes(stage, prim) or _meshes(stage)
             raise InputError(
-                f"<{prim_path}> in {quote_path(path)} is a {prim.GetTypeName() or 'typeless prim'}, not a Mesh; "
-                f"meshes: {_list(meshes) or 'none'}. Pass one with {flag}."
+                f"<{prim_path}> in {quote_path(path)} is a {prim.GetTypeName() or 'typeless prim'} with no mesh below it "
+                f"that a render shows; meshes: {_list(meshes) or 'none'}. Pass one with {flag}."
             )
-        return prim
+        return found
     default = stage.GetDefaultPrim()
-    candidates = _meshes(stage, default) if default else []
-    if len(candidates) != 1:
-        everywhere = _meshes(stage)
-        if len(everywhere) == 1:
-            return everywhere[0]
-        if not candidates:
-            candidates = everywhere
-    if len(candidates) == 1:
-        return candidates[0]
-    if not candidates:
-        raise InputError(f"{role} layer {quote_path(path)} holds no Mesh prim; pass a layer with a UsdGeom.Mesh.")
-    raise InputError(f"{role} layer {quote_path(path)} holds {len(candidates)} meshes: {_list(candidates)}; choose one with {flag}.")
+    found = _renderable(stage, default, notes, where) if default else []
+    if not found:
+        found = _renderable(stage, None, notes, where)
+    if not found:
+        hidden = _meshes(stage)
+        if hidden:
+            raise InputError(f"{where} shows no mesh: {_list(hidden)} are guides, proxies or invisible; "
+                             f"name one with {flag}.")
+        raise InputError(f"{where} holds no Mesh prim; pass a layer with a UsdGeom.Mesh.")
+    return found
 
 
 def _variant_hint(stage: Usd.Stage, path: Sdf.Path) -> str:

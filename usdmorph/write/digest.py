@@ -37,11 +37,12 @@ def job_digest(files: list[str], options: MorphOptions) -> str:
 
 def files_read(src: MeshData, tgt: MeshData, scratch: str, landmarks: str | None = None) -> list[str]:
     """Every file the morph read, once each, in a fixed order: the two layers, then each
-    texture (every UDIM tile) of the colour and the other inputs, then the landmarks. A
+    texture (every UDIM tile) of the colour and the other inputs (of every material a baked side
+    wears), then the landmarks. A
     texture inside a .usdz is covered by its package (the layer)."""
     files = []
     for mesh in (src, tgt):
-        refs = [mesh.texture] + [m.texture for m in mesh.material if m.texture is not None]
+        refs = [mesh.texture] + [m.texture for m in mesh.material if m.texture is not None] + list(mesh.baked_from)
         files.append(mesh.layer)
         for ref in refs:
             files += [p for _t, p in ref.udim_tiles] if ref.udim_tiles else [ref.resolved]

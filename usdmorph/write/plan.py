@@ -80,6 +80,9 @@ class StagePlan:
     point_samples: tuple = ()
     encoding: str = "points"  # or "blendshape": UsdSkel blend shapes under a SkelRoot
     subsets: tuple = ()  # model.FaceSubset: the source mesh's, kept on the output mesh
+    #: model.Part: a whole asset's meshes, one output mesh each (its name a path below the
+    #: root); () for one mesh, named ``mesh_name``
+    parts: tuple = ()
 
     def samples(self) -> tuple:
         """(time, points) of every points sample the stage holds."""
@@ -150,7 +153,7 @@ def stage_plan(output: str, src, tgt, shared, textures: TextureSet, options, ext
         st_values=shared.values, st_indices=shared.corner_index if indexed else None,
         st_interpolation=shared.interpolation, start=start, end=end, fps=anim.fps,
         up_axis=src.up_axis, meters_per_unit=src.meters_per_unit, shading=shading, provenance=provenance,
-        subsets=tuple(getattr(src, "subsets", ())),
+        subsets=tuple(getattr(src, "subsets", ())), parts=tuple(getattr(src, "parts", ())),
         point_samples=tuple(path), encoding=anim.encoding,
     )
 

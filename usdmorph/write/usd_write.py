@@ -19,18 +19,13 @@ def _extent(points: np.ndarray) -> Vt.Vec3fArray:
     return Vt.Vec3fArray([Gf.Vec3f(*map(float, lo)), Gf.Vec3f(*map(float, hi))])
 
 
-def _blend_shapes(stage: Usd.Stage, root: Usd.Prim, mesh: UsdGeom.Mesh, plan: StagePlan) -> None:
-    """The path as UsdSkel blend shapes: the mesh holds the source's points; one BlendShape per
-    sample after the first (offsets = that sample - source) with hat-shaped weights, 1 at its
-    time and 0 at its neighbours', authored at every sample's time, so UsdSkel (and clients that
-    drop inbetweens, Blender's importer among them) play the same piecewise-linear path; a
-    linear morph is one shape whose weight goes 0 -> 1. A one-joint skeleton at rest carries the
-    animation, as UsdSkel's binding wants."""
+def _skeleton(stage: Usd.Stage, root: Usd.Prim, plan: StagePlan) -> tuple[UsdSkel.Skeleton, list[str]]:
+    """The one-joint skeleton at rest and its animation of the blend shapes' weights: hat-shaped,
+    1 at its sample's time and 0 at its neighbours', authored at every sample's time, so UsdSkel
+    (and clients that drop inbetweens, Blender's importer among them) play the same
+    piecewise-linear path; a linear morph is one shape whose weight goes 0 -> 1. Returns the
+    skeleton and the shapes' names (every mesh has shapes of these names)."""
     samples = plan.samples()
-    source = np.ascontiguousarray(samples[0][1], dtype=np.float32)
-    mesh.GetPointsAttr().Set(Vt.Vec3fArray.FromNumpy(source))
-    every = np.concatenate([np.asarray(p, dtype=np.float32) for _t, p in samples])
-    mesh.GetExtentAttr().Set(_extent(every))  # the extent over the whole morph
     skel = UsdSkel.Skeleton.Define(stage, root.GetPath().AppendChild("Skel"))
     identity = Gf.Matrix4d(1.0)
     skel.CreateJointsAttr(Vt.TokenArray(["root"]))
@@ -51,6 +46,20 @@ def _blend_shapes(stage: Usd.Stage, root: Usd.Prim, mesh: UsdGeom.Mesh, plan: St
             w[j - 1] = 1.0
         weights.Set(Vt.FloatArray.FromNumpy(w), Usd.TimeCode(time))
     UsdSkel.BindingAPI.Apply(skel.GetPrim()).CreateAnimationSourceRel().SetTargets([anim.GetPath()])
+    return skel, names
+
+
+def _blend_shapes(stage: Usd.Stage, skeleton, mesh: UsdGeom.Mesh, samples) -> None:
+    """The path as UsdSkel blend shapes on ``mesh``: it holds the first sample's points; one
+    BlendShape per sample after the first (offsets = that sample - the first), bound to the
+    skeleton ``skeleton()`` gives ((skeleton, shape names): a one-joint skeleton at rest carries
+    the animation, as UsdSkel's binding wants)."""
+    source = np.ascontiguousarray(samples[0][1], dtype=np.float32)
+    mesh.GetPointsAttr().Set(Vt.Vec3fArray.FromNumpy(source))
+    every = np.concatenate([np.asarray(p, dtype=np.float32) for _t, p in samples])
+    mesh.GetExtentAttr().Set(_extent(every))  # the extent over the whole morph
+    skel, names = skeleton()
+    identity = Gf.Matrix4d(1.0)
     binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
     binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
     binding.CreateJointIndicesPrimvar(constant=True, elementSize=1).Set(Vt.IntArray([0]))
@@ -66,8 +75,33 @@ def _blend_shapes(stage: Usd.Stage, root: Usd.Prim, mesh: UsdGeom.Mesh, plan: St
     binding.CreateBlendShapeTargetsRel().SetTargets(targets)
 
 
+def _pieces(plan: StagePlan) -> list[tuple]:
+    """(path below the root, points range, faces range, corners range, subdivision scheme,
+    subsets) of every output mesh: one per part of a whole asset, else the one mesh."""
+    if plan.parts:
+        return [(p.name, p.points, p.faces, p.corners, p.subdivision_scheme, p.subsets) for p in plan.parts]
+    return [(plan.mesh_name, (0, len(plan.source_points)), (0, len(plan.face_counts)), (0, len(plan.face_indices)),
+             plan.subdivision_scheme, plan.subsets)]
+
+
+def _define_mesh(stage: Usd.Stage, root: Usd.Prim, name: str) -> UsdGeom.Mesh:
+    """The mesh at ``name`` (a path below the root), its ancestors defined as Xforms."""
+    path = root.GetPath()
+    steps = [prim_name_part(s) for s in name.split("/") if s]
+    for step in steps[:-1]:
+        path = path.AppendChild(step)
+        if not stage.GetPrimAtPath(path):
+            UsdGeom.Xform.Define(stage, path)
+    return UsdGeom.Mesh.Define(stage, path.AppendChild(steps[-1]))
+
+
+def prim_name_part(name: str) -> str:
+    """A valid prim name for one step of a part's path."""
+    return name if Sdf.Path.IsValidIdentifier(name) else Tf.MakeValidIdentifier(name)
+
+
 def author_stage(stage: Usd.Stage, plan: StagePlan) -> Usd.Prim:
-    """Author ``plan`` into an empty ``stage``; returns the mesh prim."""
+    """Author ``plan`` into an empty ``stage``; returns the (first) mesh prim."""
     stage.SetStartTimeCode(plan.start)
     stage.SetEndTimeCode(plan.end)
     stage.SetTimeCodesPerSecond(plan.fps)
@@ -79,36 +113,51 @@ def author_stage(stage: Usd.Stage, plan: StagePlan) -> Usd.Prim:
     root = UsdSkel.Root.Define(stage, root_path) if plan.encoding == "blendshape" else UsdGeom.Xform.Define(stage, root_path)
     stage.SetDefaultPrim(root.GetPrim())
     Usd.ModelAPI(root).SetKind("component")
-    mesh = UsdGeom.Mesh.Define(stage, root.GetPath().AppendChild(plan.mesh_name))
-    mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(plan.face_counts.astype(np.int32)))
-    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(plan.face_indices.astype(np.int32)))
-    mesh.CreateOrientationAttr(plan.orientation)
-    mesh.CreateSubdivisionSchemeAttr(plan.subdivision_scheme)
-    points = mesh.CreatePointsAttr()
-    extent = mesh.CreateExtentAttr()
-    if plan.encoding == "blendshape":
-        _blend_shapes(stage, root.GetPrim(), mesh, plan)
-    else:
-        # linear: two samples, USD's interpolation gives (1-w) V0 + w V1 in between (thesis eq. 3.12);
-        # a rotation-aware path: a sample at every kept frame, linear between them
-        for time, pts in plan.samples():
-            points.Set(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pts, dtype=np.float32)), Usd.TimeCode(time))
-            extent.Set(_extent(pts.astype(np.float32)), Usd.TimeCode(time))
+    made: list = []
 
-    st = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar(
-        plan.shading.uv_primvar, Sdf.ValueTypeNames.TexCoord2fArray, plan.st_interpolation
-    )
-    st.Set(Vt.Vec2fArray.FromNumpy(np.ascontiguousarray(plan.st_values, dtype=np.float32)))
-    if plan.st_indices is not None:
-        st.SetIndices(Vt.IntArray.FromNumpy(plan.st_indices.astype(np.int32)))
+    def skeleton():  # made once, after the first mesh's points (the order of 0.6's single-mesh outputs)
+        if not made:
+            made.append(_skeleton(stage, root.GetPrim(), plan))
+        return made[0]
 
+    st_indices = plan.st_indices if plan.st_indices is not None else np.arange(len(plan.face_indices))
+    meshes = []
+    for name, (p0, p1), (f0, f1), (c0, c1), scheme, subsets in _pieces(plan):
+        mesh = _define_mesh(stage, root.GetPrim(), name)
+        mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(plan.face_counts[f0:f1].astype(np.int32)))
+        mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy((plan.face_indices[c0:c1] - p0).astype(np.int32)))
+        mesh.CreateOrientationAttr(plan.orientation)
+        mesh.CreateSubdivisionSchemeAttr(scheme)
+        points = mesh.CreatePointsAttr()
+        extent = mesh.CreateExtentAttr()
+        samples = [(t, pts[p0:p1]) for t, pts in plan.samples()]
+        if plan.encoding == "blendshape":
+            _blend_shapes(stage, skeleton, mesh, samples)
+        else:
+            # linear: two samples, USD's interpolation gives (1-w) V0 + w V1 in between (thesis eq. 3.12);
+            # a rotation-aware path: a sample at every kept frame, linear between them
+            for time, pts in samples:
+                points.Set(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pts, dtype=np.float32)), Usd.TimeCode(time))
+                extent.Set(_extent(pts.astype(np.float32)), Usd.TimeCode(time))
+        st = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar(
+            plan.shading.uv_primvar, Sdf.ValueTypeNames.TexCoord2fArray, plan.st_interpolation
+        )
+        if plan.parts:  # the part's own values, indexed from 0
+            used, local = np.unique(st_indices[c0:c1], return_inverse=True)
+            values, indices = plan.st_values[used], local
+        else:
+            values, indices = plan.st_values, plan.st_indices
+        st.Set(Vt.Vec2fArray.FromNumpy(np.ascontiguousarray(values, dtype=np.float32)))
+        if indices is not None:
+            st.SetIndices(Vt.IntArray.FromNumpy(np.asarray(indices).astype(np.int32)))
+        meshes.append((mesh, subsets))
     looks = UsdGeom.Scope.Define(stage, root.GetPath().AppendChild("Looks"))
     material = build_material(stage, looks.GetPath().AppendChild("MorphMaterial"), plan.shading)
-    binding = UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim())
-    binding.Bind(material)
-    _subsets(mesh, material, plan.subsets)
-    schema.apply_texture_morph_api(mesh.GetPrim(), plan.provenance)
-    return mesh.GetPrim()
+    for mesh, subsets in meshes:
+        UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(material)
+        _subsets(mesh, material, subsets)
+        schema.apply_texture_morph_api(mesh.GetPrim(), plan.provenance)
+    return meshes[0][0].GetPrim()
 
 
 def _subsets(mesh: UsdGeom.Mesh, material: UsdShade.Material, subsets) -> None:
@@ -147,7 +196,7 @@ def write_stage(path: str, plan: StagePlan) -> None:
     del stage
 
 
-def verify_stage(path: str, expect_samples: int = 2, texture_dir: str | None = None) -> None:
+def verify_stage(path: str, expect_samples: int = 2, texture_dir: str | None = None, expect_meshes: int = 1) -> None:
     """Re-open the written layer (anonymously: no stale registry cache) and check it holds a
     mesh with the expected ``points`` samples, and that every file it names inside
     ``texture_dir`` (its own textures' folder; default: the stage's folder) is there."""
@@ -159,7 +208,8 @@ def verify_stage(path: str, expect_samples: int = 2, texture_dir: str | None = N
         raise WriteError(f"written stage {quote_path(path)} does not read back; check the disk.")
     stage = Usd.Stage.Open(layer)
     meshes = [p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
-    if len(meshes) != 1 or UsdGeom.Mesh(meshes[0]).GetPointsAttr().GetNumTimeSamples() != expect_samples:
+    if len(meshes) != expect_meshes or any(UsdGeom.Mesh(m).GetPointsAttr().GetNumTimeSamples() != expect_samples
+                                            for m in meshes):
         raise WriteError(f"written stage {quote_path(path)} is incomplete on read-back; check the disk.")
     # the stage's own textures sit beside it in staging as they will beside the output; the
     # provenance's asset paths (the inputs) are relative to the output's folder, not staging's,
