@@ -232,6 +232,7 @@ def bake_side(mesh: MeshData, role: str, o: TextureOptions, scratch: str, timer)
     atlas of one colour texture and one texture per other input (``material/bake.py``)."""
     from .material.bake import bake_looks, needs_bake
 
+    reporting.log_parts(role, mesh)
     if not needs_bake(mesh):
         return mesh
     with timer.step(f"bake_{role}", f"baking the {role}'s {len(mesh.looks)} materials into one atlas"):
@@ -278,10 +279,16 @@ def correspond(src: MeshData, tgt: MeshData, o: CorrespondenceOptions, timer) ->
     tris = triangulate(src.face_counts)
     if resolve(o.correspondence, o.landmarks, src, tgt) == "index":
         return Inputs(src, tgt, tris)
-    what = f"with {o.landmarks}" if o.landmarks else "automatically"
+    from .correspond.match import pair_parts, surface_match_parts
+
+    pairs = None if o.landmarks else pair_parts(src, tgt)
+    what = f"with {o.landmarks}" if o.landmarks else (f"mesh by mesh ({len(pairs)} pairs)" if pairs else "automatically")
     with timer.step("correspond", f"fitting the source onto the target's surface {what}"):
-        wrapped, match = surface_match(src, tgt, tris.corners, o.landmarks,
-                                       progress=lambda k: progress.note(f"fitting: step {k}"))
+        if pairs:
+            wrapped, match = surface_match_parts(src, tgt, pairs, progress=lambda k: progress.note(f"fitting: {k}"))
+        else:
+            wrapped, match = surface_match(src, tgt, tris.corners, o.landmarks,
+                                           progress=lambda k: progress.note(f"fitting: step {k}"))
     reporting.log_correspondence(match.figures)
     return Inputs(src, wrapped, tris, match)
 

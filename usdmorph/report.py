@@ -32,13 +32,16 @@ def log_shared_map(shared: SharedUV, uv_method: str) -> None:
 
 def log_correspondence(figures: dict) -> None:
     """One line of a surface correspondence's figures, and warnings where it is weak."""
-    a = figures["alignment"]
-    log.info("correspondence: %s alignment (turned %.1f degrees, scaled %.4g), %d proxy nodes, %d steps; the end surface "
-             "lies within %.2f%% (mean) / %.2f%% (p95) of the diagonal of the target, which it covers %.1f%% of; "
-             "%d inverted triangles, %d straddling the target's seams", a["method"], a["rotation_degrees"], a["scale"],
-             figures["proxy_nodes"], figures["iterations"], 100 * figures["target_to_end"]["mean"],
-             100 * figures["target_to_end"]["p95"], 100 * figures["target_covered"], figures["inverted_triangles"],
-             figures.get("straddling_triangles", 0))
+    if "by_mesh" in figures:  # mesh by mesh: one line each, then the whole
+        for pair in figures["by_mesh"]:
+            log.info("correspondence: %s onto %s covers %.1f%% of it, within %.2f%% (mean) of its diagonal",
+                     pair["source"], pair["target"], 100 * pair["target_covered"], 100 * pair["target_to_end_mean"])
+        log.info("correspondence, the whole asset: the end surface lies within %.2f%% (mean) / %.2f%% (p95) of the "
+                 "target's diagonal, which it covers %.1f%% of; %d inverted triangles, %d straddling the target's seams",
+                 100 * figures["target_to_end"]["mean"], 100 * figures["target_to_end"]["p95"],
+                 100 * figures["target_covered"], figures["inverted_triangles"], figures.get("straddling_triangles", 0))
+    else:
+        _log_one(figures)
     for lm in figures.get("landmarks", ()):
         if lm["residual"] > 0.005:
             log.warning("landmark %s lands %.2f%% of the diagonal from its target", lm["name"], 100 * lm["residual"])
@@ -47,9 +50,21 @@ def log_correspondence(figures: dict) -> None:
                     "differ", 100 * figures["inverted_share"])
 
 
+def _log_one(figures: dict) -> None:
+    a = figures["alignment"]
+    log.info("correspondence: %s alignment (turned %.1f degrees, scaled %.4g), %d proxy nodes, %d steps; the end surface "
+             "lies within %.2f%% (mean) / %.2f%% (p95) of the diagonal of the target, which it covers %.1f%% of; "
+             "%d inverted triangles, %d straddling the target's seams", a["method"], a["rotation_degrees"], a["scale"],
+             figures["proxy_nodes"], figures["iterations"], 100 * figures["target_to_end"]["mean"],
+             100 * figures["target_to_end"]["p95"], 100 * figures["target_covered"], figures["inverted_triangles"],
+             figures.get("straddling_triangles", 0))
+
+
 def describe_input(mesh: MeshData, image: Image) -> dict:
-    """What was read of one input: its layer, prim, read time, sizes, UVs, frame and texture."""
-    return {
+    """What was read of one input: its layer, prim, read time, sizes, UVs, frame and texture;
+    of a whole asset its meshes (``meshes``) and, where its faces wear several, its materials
+    (``materials``)."""
+    out = {
         "layer": mesh.layer,
         "prim": mesh.prim_path,
         "time": mesh.time,
@@ -73,6 +88,21 @@ def describe_input(mesh: MeshData, image: Image) -> dict:
             "udim_tiles": [t for t, _ in mesh.texture.udim_tiles] if mesh.texture else [],
         },
     }
+    if mesh.parts:
+        out["meshes"] = [{"name": p.name, "prim": p.prim_path, "points": p.points[1] - p.points[0],
+                          "faces": p.faces[1] - p.faces[0]} for p in mesh.parts]
+    if mesh.looks:
+        out["materials"] = [{"bound": look.binding, "faces": int(len(look.faces)), "colour": look.texture.origin}
+                            for look in mesh.looks]
+    return out
+
+
+def log_parts(role: str, mesh: MeshData) -> None:
+    """One line naming a whole asset's meshes and how many materials its faces wear."""
+    if mesh.parts:
+        names = [p.name for p in mesh.parts]
+        log.info("%s: %d meshes (%s)%s", role, len(names), ", ".join(names[:6]) + (" ..." if len(names) > 6 else ""),
+                 f", {len(mesh.looks)} materials" if mesh.looks else "")
 
 
 def shared_map_report(shared: SharedUV, o) -> dict:

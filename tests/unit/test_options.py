@@ -72,16 +72,16 @@ def test_the_job_digest_is_pinned(samples):
     from usdmorph.write.digest import job_digest
 
     files = [os.path.join(samples, "box_to_sphere", n) for n in ("box.usda", "box.png", "sphere.usda", "sphere.exr")]
-    assert __version__ == "0.6.0"
+    assert __version__ == "0.7.0"
     assert job_digest(files, MorphOptions()) == PINNED_DIGEST
     assert job_digest(files, MorphOptions.from_flat({"threads": 2, "report": "x.json"})) == PINNED_DIGEST
     assert job_digest(files, MorphOptions.from_flat({"uv_blend": 0.25})) != PINNED_DIGEST
 
 
-#: ``job_digest`` of the four files of the box sample at default options, usdmorph 0.6.0 (0.4.0's
-#: was ffbf9f30..., 0.5.0's cc076702...; only the version in the hash changed: the options'
-#: canonical form is as then, and the variant options are hashed only when given)
-PINNED_DIGEST = "d434e24f7a289eb161109e216dd1f6783122214e0e7f9c16b5a8bde35f962b9c"
+#: ``job_digest`` of the four files of the box sample at default options, usdmorph 0.7.0 (0.4.0's
+#: was ffbf9f30..., 0.5.0's cc076702..., 0.6.0's d434e24f...; only the version in the hash
+#: changed: the options' canonical form is as then, and the variant options are hashed only when given)
+PINNED_DIGEST = "a3225b9d23d126dfccebe80e04f2c3935374175dfc82dc16fcbc37e715385bce"
 
 
 def test_threads_below_zero_is_a_usage_error(samples, tmp_path, capsys):

@@ -51,6 +51,7 @@ class Match:
     end: np.ndarray  # (n, 3) each source vertex's place on the target
     straddles: np.ndarray  # (t,) bool per source triangle
     figures: dict = field(default_factory=dict)
+    fitted: np.ndarray | None = None  # (n, 3) the source bent onto the target, before projection
 
 
 def same_topology(a: MeshData, b: MeshData) -> bool:
@@ -144,9 +145,10 @@ def _wrapped(src: MeshData, tgt: MeshData, end: np.ndarray, hit_tri, hit_bary, t
 
 
 def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks: str | None,
-                  progress=None) -> tuple[MeshData, Match]:
+                  progress=None, refuse: bool = True) -> tuple[MeshData, Match]:
     """The surface correspondence of ``src`` onto ``tgt`` (both in the source's frame):
-    (the wrapped target, the match). Raises ``InputError`` when the match is poor."""
+    (the wrapped target, the match). Raises ``InputError`` when the match is poor (unless not
+    ``refuse``: a part of a whole asset, judged with the whole)."""
     from .fit import nonrigid, thin_plate  # scipy's interpolate and spatial: 0.5 s, for this step only
 
     started = time.perf_counter()
@@ -176,7 +178,7 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
         figures["landmarks"] = [{"name": n, "residual": float(r), "snapped": [float(v) for v in s]}
                                 for n, r, s in zip(placed.names, residual, placed.snapped / max(t_surf.diagonal, TINY))]
     uncovered = 1.0 - figures["target_covered"]
-    if uncovered > POOR_AREA:
+    if refuse and uncovered > POOR_AREA:
         hint = ("give landmarks (--landmarks FILE.json) on the feature parts" if placed is None
                 else "add landmarks where the shapes differ most")
         raise InputError(f"{_where(src)} does not match {_where(tgt)} well enough: {uncovered:.0%} of the target's "
@@ -190,5 +192,93 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
     figures["shared_map_from"] = "source"  # the target's UVs jump at its seams (pipeline.build_shared)
     figures["time_s"] = round(time.perf_counter() - started, 3)
     wrapped = _wrapped(src, tgt, end, hit.tri, hit.bary, target_st)
-    match = Match(target=tgt, surface=t_surf, target_st=target_st, end=end, straddles=straddles, figures=figures)
+    match = Match(target=tgt, surface=t_surf, target_st=target_st, end=end, straddles=straddles, figures=figures,
+                  fitted=fitted)
+    return wrapped, match
+
+
+def part_of(mesh: MeshData, part) -> MeshData:
+    """One part of a whole asset's side as a mesh of its own (its points, faces, and the side's
+    UV values at its corners, so its UVs stay the side's atlas)."""
+    (p0, p1), (f0, f1), (c0, c1) = part.points, part.faces, part.corners
+    uv = UVSet(name=mesh.uv.name, values=mesh.uv.values, corner_index=mesh.uv.corner_index[c0:c1],
+               interpolation="faceVarying")
+    return dataclasses.replace(mesh, prim_path=part.prim_path, points=mesh.points[p0:p1],
+                               face_counts=mesh.face_counts[f0:f1], face_indices=mesh.face_indices[c0:c1] - p0,
+                               uv=uv, parts=(), looks=(), subsets=part.subsets)
+
+
+def pair_parts(src: MeshData, tgt: MeshData) -> list[tuple[int, int]] | None:
+    """Which target mesh each source mesh goes onto, when both sides are whole assets of as
+    many meshes: after the similarity that aligns the wholes, the assignment of least total cost
+    (centroid distance as a share of the target's diagonal, plus the log of the area ratio), so
+    a body goes onto the body and each wheel onto the wheel nearest its place. None otherwise."""
+    if not (src.parts and tgt.parts) or len(src.parts) != len(tgt.parts):
+        return None
+    from scipy.optimize import linear_sum_assignment
+
+    s_tri, t_tri = (triangulate(m.face_counts).corners for m in (src, tgt))
+    s_surf = Surface(src.points, src.face_indices[s_tri])
+    t_surf = Surface(tgt.points, tgt.face_indices[t_tri])
+    sim = align.automatic(s_surf, t_surf)
+    aligned = sim.apply(src.points)
+
+    def centroids(mesh, points, tris):
+        faces = np.repeat(np.arange(len(mesh.face_counts)), np.maximum(mesh.face_counts - 2, 0))
+        p = points[mesh.face_indices[tris]]
+        area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+        out = []
+        for part in mesh.parts:
+            mine = (faces >= part.faces[0]) & (faces < part.faces[1])
+            a = area[mine]
+            out.append((a @ p[mine].mean(axis=1) / max(a.sum(), TINY), max(a.sum(), TINY)))
+        return out
+
+    sc, tc = centroids(src, aligned, s_tri), centroids(tgt, tgt.points, t_tri)
+    cost = np.array([[np.linalg.norm(a - b) / max(t_surf.diagonal, TINY) + abs(np.log(sa / ta)) for b, ta in tc]
+                     for a, sa in sc])
+    rows, cols = linear_sum_assignment(cost)
+    return [(int(r), int(c)) for r, c in zip(rows, cols)]
+
+
+def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None) -> tuple[MeshData, Match]:
+    """``surface_match`` mesh by mesh (``pair_parts``), the results joined: one surface, one
+    match, measured on the whole. A pair that matches poorly is refused by name."""
+    started = time.perf_counter()
+    ends, fitted, corner_st, straddles, fits = [], [], [], [], []
+    for k, (i, j) in enumerate(pairs):
+        s_part, t_part = part_of(src, src.parts[i]), part_of(tgt, tgt.parts[j])
+        log.info("fitting %s onto %s", src.parts[i].name, tgt.parts[j].name)
+        wrapped, match = surface_match(s_part, t_part, triangulate(s_part.face_counts).corners, None,
+                                       progress=(lambda step, k=k: progress(f"{k + 1}/{len(pairs)}, {step}"))
+                                       if progress else None, refuse=False)
+        ends.append(match.end)
+        fitted.append(match.fitted)
+        corner_st.append(wrapped.uv.values[wrapped.uv.corner_index])
+        straddles.append(match.straddles)
+        fits.append({"source": src.parts[i].name, "target": tgt.parts[j].name, "alignment": match.figures["alignment"],
+                     "target_covered": match.figures["target_covered"],
+                     "target_to_end_mean": match.figures["target_to_end"]["mean"]})
+    end, bent = np.concatenate(ends), np.concatenate(fitted)
+    t_tri = triangulate(tgt.face_counts).corners
+    t_surf = Surface(tgt.points, tgt.face_indices[t_tri])
+    vtris = src.face_indices[triangulate(src.face_counts).corners]
+    figures = measure(end, bent, vtris, t_surf, np.linalg.norm(bent - end, axis=1))
+    uncovered = 1.0 - figures["target_covered"]
+    if uncovered > POOR_AREA:  # judged on the whole, as one mesh is
+        worst = min(fits, key=lambda f: f["target_covered"])
+        raise InputError(f"{_where(src)} does not match {_where(tgt)} well enough, mesh by mesh: {uncovered:.0%} of the "
+                         f"target's area lies farther than {POOR_DISTANCE:.0%} of its diagonal from the fitted source (at "
+                         f"most {POOR_AREA:.0%} may); mean distance {figures['target_to_fitted']['mean']:.2%}; the worst "
+                         f"pair, {worst['source']} onto {worst['target']}, covers {worst['target_covered']:.0%} of its "
+                         "target mesh; give landmarks (--landmarks FILE.json) on the feature parts.")
+    figures = {"method": "surface", "alignment": {"method": "automatic, mesh by mesh"}, "by_mesh": fits, **figures,
+               "straddling_triangles": int(np.concatenate(straddles).sum()), "shared_map_from": "source",
+               "time_s": round(time.perf_counter() - started, 3)}
+    st = np.concatenate(corner_st)
+    uv = UVSet(name=tgt.uv.name, values=st, corner_index=np.arange(len(st), dtype=np.int64), interpolation="faceVarying")
+    wrapped = dataclasses.replace(tgt, points=end, face_counts=src.face_counts, face_indices=src.face_indices, uv=uv,
+                                  orientation=src.orientation)
+    match = Match(target=tgt, surface=t_surf, target_st=tgt.uv.corners()[t_tri], end=end,
+                  straddles=np.concatenate(straddles), figures=figures, fitted=bent)
     return wrapped, match

@@ -126,7 +126,7 @@ def bake_looks(mesh: MeshData, role: str, scratch: str, filter: str = "bilinear"
         mine = where == k
         colour[mine] = warped[mine]
     colour_path = write_float_exr(os.path.join(folder, "looks-colour.exr"), colour)
-    names = sorted({look.binding for look in mesh.looks})
+    names = sorted({look.binding.split(" (")[0].strip("<>").rsplit("/", 1)[-1] for look in mesh.looks})
     texture = TextureRef(resolved=colour_path, authored="", color_space="raw", identifier=mesh.layer, wrap=("clamp", "clamp"),
                          origin=f"the {len(mesh.looks)} materials of {mesh.prim_path} (baked into one atlas)",
                          opacity_from_alpha=any(look.texture.opacity_from_alpha for look in mesh.looks))

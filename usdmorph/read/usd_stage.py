@@ -188,7 +188,8 @@ def _renderable(stage: Usd.Stage, root: Usd.Prim | None, notes: list[str] | None
             out.append(p)
     if notes is not None and out:
         if skipped:
-            notes.append(f"{where}: {len(skipped)} meshes a render does not show are left out: "
+            notes.append(f"{where}: {len(skipped)} mesh{'es' if len(skipped) > 1 else ''} a render does not show "
+                         f"{'are' if len(skipped) > 1 else 'is'} left out: "
                          + ", ".join(skipped[:8]) + (" ..." if len(skipped) > 8 else ""))
         if instancers:
             notes.append(f"{where}: point instancers are not morphed (their prototypes are drawn only at their "
