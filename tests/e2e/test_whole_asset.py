@@ -9,11 +9,11 @@ import os
 
 import numpy as np
 import pytest
-from pxr import Sdf, Usd, UsdGeom, UsdShade
-
 from helpers.assets import WHEEL_COLOURS, expected_colour, expected_roughness, write_asset
 from helpers.fidelity import bilinear, psnr
 from helpers.stage_checks import validation_errors
+from pxr import Sdf, Usd, UsdGeom, UsdShade
+
 from usdmorph.cli import main
 from usdmorph.read import image_read
 

@@ -69,7 +69,7 @@ def write_asset(folder: str, name: str = "asset.usda", wheel_at=(2.0, 0.0, 0.5),
     coloured by a uniform displayColor), /Asset/Guide (purpose guide). ``bend`` lifts the body's
     points by bend * x² (a known deformation for a target)."""
     os.makedirs(folder, exist_ok=True)
-    texture = write_texture(os.path.join(folder, "painted.exr"), analytic_image(TEXTURE_SIZE))
+    write_texture(os.path.join(folder, "painted.exr"), analytic_image(TEXTURE_SIZE))
     path = os.path.join(folder, name)
     stage = Usd.Stage.CreateNew(path)
     UsdGeom.SetStageUpAxis(stage, "Y")

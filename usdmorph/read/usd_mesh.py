@@ -132,7 +132,7 @@ def read_inputs(source: str, target: str, source_prim: str | None, target_prim: 
                 parts.append(read_mesh(stage, path, prim, role, time=time, uv_primvar=uv_primvar,
                                        texture_override=texture, texture_color_space=space, scratch=scratch,
                                        notes=notes))
-            mesh = parts[0] if len(parts) == 1 else combine_parts(parts, _read_root(stage, prim_path), role)
+            mesh = parts[0] if len(parts) == 1 else combine_parts(parts, _read_root(stage, prim_path))
         except Tf.ErrorException as exc:  # values of a crate are decoded lazily: damage shows here
             raise InputError(f"{role} layer {quote_path(path)} is damaged: {exception_text(exc)}; re-export it.") from None
         except UnicodeDecodeError:  # a name, token or string whose bytes are not UTF-8
@@ -176,7 +176,7 @@ def _look_key(look: Look) -> tuple:
     return plain(look.texture), tuple(dataclasses.replace(m, texture=plain(m.texture)) for m in look.material)
 
 
-def combine_parts(meshes: list[MeshData], root: str, role: str) -> MeshData:
+def combine_parts(meshes: list[MeshData], root: str) -> MeshData:
     """The meshes of one side (each in world space) as one surface: points, faces and UVs one
     after another (a part's faces are turned to the first part's orientation where theirs
     differs), every part's looks with their faces counted on the whole, and ``parts`` saying
