@@ -49,6 +49,12 @@ class TextureRef:
     udim_tiles: tuple[tuple[int, str], ...] = ()  # (tile number, file) when the path holds <UDIM>
     fallback: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)  # the UsdUVTexture's, for missing tiles
     weight: float = 1.0  # the colour times this: standard_surface's base, open_pbr_surface's base_weight
+    #: the st the texture is looked up at, as its network transforms the mesh's (``texcoord.py``:
+    #: UsdTransform2d, MaterialX place2d, tiledimage's uvtiling / uvoffset); () for none
+    transform: tuple = ()
+    #: a UsdUVTexture's scale and bias (r, g, b, a) on the straight colour, after decoding
+    scale: tuple = (1.0, 1.0, 1.0, 1.0)
+    bias: tuple = (0.0, 0.0, 0.0, 0.0)
 
     @property
     def name(self) -> str:

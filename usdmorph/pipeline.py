@@ -235,7 +235,8 @@ def bake_side(mesh: MeshData, role: str, o: TextureOptions, scratch: str, timer)
     reporting.log_parts(role, mesh)
     if not needs_bake(mesh):
         return mesh
-    with timer.step(f"bake_{role}", f"baking the {role}'s {len(mesh.looks)} materials into one atlas"):
+    what = f"{len(mesh.looks)} materials" if mesh.looks else "material (its textures read through a UV transform)"
+    with timer.step(f"bake_{role}", f"baking the {role}'s {what} into one atlas"):
         return bake_looks(mesh, role, scratch, filter=o.filter)
 
 

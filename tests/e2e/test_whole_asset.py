@@ -180,3 +180,24 @@ def test_an_unbound_face_takes_the_preview_surface_default(tmp_path):
     faces, st, _uv = _samples(stage, source, "Body")
     got = bilinear(img, st)[faces >= 12, :3]
     assert np.abs(got - 0.18).max() < 2e-3
+
+
+def test_a_texture_transform_and_the_colour_scale_and_bias_are_what_a_renderer_shows(tmp_path):
+    """UsdTransform2d (scale, rotation, translation) between the UV reader and the texture, and
+    the texture's scale and bias: the morph's first frame shows what the input's material does."""
+    from helpers.assets import expected_transformed, write_transformed
+
+    source = write_transformed(str(tmp_path / "in"))
+    out = str(tmp_path / "out" / "morph.usdc")
+    assert main([source, source, "-o", out, "-q"]) == 0
+    stage = Usd.Stage.Open(out)
+    colour = _image(stage, out, "mtlx_source_image")
+    faces, st, uv = _samples(stage, source, "Body")
+    got, want = bilinear(colour, st)[:, :3], expected_transformed(uv)
+    assert psnr(got, want) >= 35.0, psnr(got, want)
+    # the same texture read as if there were no transform is far from it: the figure can fail
+    from helpers.assets import COLOUR_BIAS, COLOUR_SCALE, TEXTURE_SIZE
+    from helpers.builders import analytic_image
+
+    plain = bilinear(analytic_image(TEXTURE_SIZE).astype(np.float64), uv) * np.asarray(COLOUR_SCALE[:3]) + COLOUR_BIAS[:3]
+    assert psnr(plain, want) < 25.0

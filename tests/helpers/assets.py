@@ -62,12 +62,8 @@ def _grid(stage, path: str, n: int, offset) -> UsdGeom.Mesh:
     return mesh
 
 
-def write_asset(folder: str, name: str = "asset.usda", wheel_at=(2.0, 0.0, 0.5), bend: float = 0.0) -> str:
-    """The asset (module docstring) at ``folder/name``: /Asset/Body (4 x 4 quads, faces
-    ``PAINTED_FACES`` textured with ``analytic_image``, the rest the constant ``PLAIN`` colour
-    of the ``look`` variant), /Asset/Wheel/geo (2 x 2 quads, moved by its Xform to ``wheel_at``,
-    coloured by a uniform displayColor), /Asset/Guide (purpose guide). ``bend`` lifts the body's
-    points by bend * x² (a known deformation for a target)."""
+def _new_asset(folder: str, name: str):
+    """(path, stage, /Asset) of a new Y-up layer in ``folder`` with the analytic painted.exr beside it."""
     os.makedirs(folder, exist_ok=True)
     write_texture(os.path.join(folder, "painted.exr"), analytic_image(TEXTURE_SIZE))
     path = os.path.join(folder, name)
@@ -75,6 +71,16 @@ def write_asset(folder: str, name: str = "asset.usda", wheel_at=(2.0, 0.0, 0.5),
     UsdGeom.SetStageUpAxis(stage, "Y")
     root = UsdGeom.Xform.Define(stage, "/Asset")
     stage.SetDefaultPrim(root.GetPrim())
+    return path, stage, root
+
+
+def write_asset(folder: str, name: str = "asset.usda", wheel_at=(2.0, 0.0, 0.5), bend: float = 0.0) -> str:
+    """The asset (module docstring) at ``folder/name``: /Asset/Body (4 x 4 quads, faces
+    ``PAINTED_FACES`` textured with ``analytic_image``, the rest the constant ``PLAIN`` colour
+    of the ``look`` variant), /Asset/Wheel/geo (2 x 2 quads, moved by its Xform to ``wheel_at``,
+    coloured by a uniform displayColor), /Asset/Guide (purpose guide). ``bend`` lifts the body's
+    points by bend * x² (a known deformation for a target)."""
+    path, stage, root = _new_asset(folder, name)
     body = _grid(stage, "/Asset/Body", 4, (0.0, 0.0, 0.0))
     if bend:
         p = np.asarray(body.GetPointsAttr().Get(), dtype=np.float64)
@@ -127,3 +133,44 @@ def expected_roughness(part: str, face: np.ndarray) -> np.ndarray:
     if part == "Wheel/geo":
         return np.full(len(face), ROUGHNESS["Wheel"])
     return np.where(np.isin(face, PAINTED_FACES), ROUGHNESS["Painted"], ROUGHNESS["Plain"])
+
+
+#: the transformed texture's UsdTransform2d and UsdUVTexture scale / bias (``write_transformed``)
+TRANSFORM2D = {"scale": (2.0, 1.5), "rotation": 30.0, "translation": (0.1, 0.25)}
+COLOUR_SCALE, COLOUR_BIAS = (0.5, 0.75, 1.0, 1.0), (0.1, 0.0, 0.05, 0.0)
+
+
+def write_transformed(folder: str, name: str = "transformed.usda") -> str:
+    """One 4 x 4 grid whose colour texture is read through a UsdTransform2d (``TRANSFORM2D``) and
+    a UsdUVTexture scale and bias (``COLOUR_SCALE``, ``COLOUR_BIAS``), wrapping (repeat)."""
+    path, stage, root = _new_asset(folder, name)
+    mesh = _grid(stage, "/Asset/Body", 4, (0.0, 0.0, 0.0))
+    mat = _material(stage, "/Asset/Looks/Painted", texture="./painted.exr")
+    tex = UsdShade.Shader(stage.GetPrimAtPath("/Asset/Looks/Painted/Tex"))
+    tex.CreateInput("scale", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(*COLOUR_SCALE))
+    tex.CreateInput("bias", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(*COLOUR_BIAS))
+    xf = UsdShade.Shader.Define(stage, "/Asset/Looks/Painted/Place")
+    xf.CreateIdAttr("UsdTransform2d")
+    xf.CreateInput("scale", Sdf.ValueTypeNames.Float2).Set(Gf.Vec2f(*TRANSFORM2D["scale"]))
+    xf.CreateInput("rotation", Sdf.ValueTypeNames.Float).Set(TRANSFORM2D["rotation"])
+    xf.CreateInput("translation", Sdf.ValueTypeNames.Float2).Set(Gf.Vec2f(*TRANSFORM2D["translation"]))
+    reader = UsdShade.Shader(stage.GetPrimAtPath("/Asset/Looks/Painted/St"))
+    xf.CreateInput("in", Sdf.ValueTypeNames.Float2).ConnectToSource(reader.ConnectableAPI(), "result")
+    tex.GetInput("st").ConnectToSource(xf.ConnectableAPI(), "result")
+    UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(mat)
+    stage.GetRootLayer().Save()
+    return path
+
+
+def expected_transformed(uv: np.ndarray) -> np.ndarray:
+    """(k, 3) what a renderer shows at the mesh's own ``uv`` (k, 2) of ``write_transformed``'s
+    mesh: the texture at the transformed st (wrapping), times the scale, plus the bias."""
+    from .fidelity import bilinear
+
+    s, a = np.asarray(TRANSFORM2D["scale"]), np.radians(TRANSFORM2D["rotation"])
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])  # counter-clockwise
+    st = (uv * s) @ rot.T + np.asarray(TRANSFORM2D["translation"])
+    image = analytic_image(TEXTURE_SIZE).astype(np.float64)
+    tiled = np.concatenate([np.concatenate([image] * 3, axis=1)] * 3, axis=0)  # repeat, as the texture wraps
+    colour = bilinear(tiled, (np.mod(st, 1.0) + 1.0) / 3.0)
+    return colour * np.asarray(COLOUR_SCALE[:3]) + np.asarray(COLOUR_BIAS[:3])

@@ -90,3 +90,57 @@ def test_a_broken_document_or_a_missing_material_is_one_line_and_nothing_written
     line = err.strip().splitlines()[-1]
     assert line.startswith("usdmorph: error: ") and all(n in line for n in needles), line
     assert not out.exists() and not (tmp_path / "out").exists()
+
+
+TILED = DOCUMENT.replace('<image name="colour" type="color3">', '<tiledimage name="colour" type="color3">', 1).replace(
+    '</image>\n    <image name="rough"', '  <input name="uvtiling" type="vector2" value="2.0, 2.0" />\n'
+    '      <input name="uvoffset" type="vector2" value="0.25, 0.0" />\n    </tiledimage>\n    <image name="rough"', 1)
+
+
+def _face_samples(stage, prim_path: str, n_per_face: int = 12, seed: int = 0):
+    """(output-side prim's corner st at points inside each face's first triangle, the points'
+    barycentric weights and corners): for comparing two stages of one topology."""
+    from pxr import UsdGeom
+
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath(prim_path))
+    counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get())
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    faces = np.repeat(np.arange(len(counts)), n_per_face)
+    w = np.random.default_rng(seed).dirichlet((5.0, 5.0, 5.0), len(faces))
+    return w, starts[faces, None] + np.array([0, 1, 2])
+
+
+def _corner_st(stage, prim_path: str) -> np.ndarray:
+    from pxr import UsdGeom
+
+    prim = stage.GetPrimAtPath(prim_path)
+    pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar("st")
+    values = np.asarray(pv.ComputeFlattened(), dtype=np.float64)
+    if pv.GetInterpolation() == "faceVarying":
+        return values
+    return values[np.asarray(UsdGeom.Mesh(prim).GetFaceVertexIndicesAttr().Get())]
+
+
+def test_a_tiledimage_reads_the_texture_at_its_tiled_and_offset_st(tmp_path):
+    """tiledimage's uvtiling and uvoffset (st * tiling - offset, wrapping): the morph's first
+    frame shows the box texture there, not at the mesh's own UVs."""
+    from helpers.fidelity import bilinear, psnr
+    from pxr import Usd
+
+    box = _box_bound_to(tmp_path / "in", "M_Box", TILED)
+    out = str(tmp_path / "out" / "m.usdc")
+    r = usdmorph.morph(box, box, out)
+    # the box's own UVs from the bundled layer (the copy's .mtlx reference is one usd-core cannot compose)
+    stage, src = Usd.Stage.Open(out), Usd.Stage.Open(os.path.join(SAMPLES, "box_to_sphere", "box.usda"))
+    out_mesh = next(str(p.GetPath()) for p in stage.Traverse() if p.GetTypeName() == "Mesh")
+    w, corners = _face_samples(stage, out_mesh)
+    mix = lambda v: np.einsum("kj,kjc->kc", w, v[corners])  # noqa: E731
+    st_out, uv_in = mix(_corner_st(stage, out_mesh)), mix(_corner_st(src, "/Box/Mesh"))
+    warped = image_read.read_texture(r.textures[0]).pixels.astype(np.float64)
+    texture = image_read.read_texture(os.path.join(str(tmp_path / "in"), "box.png"), color_space="sRGB").pixels
+    tiled = np.concatenate([np.concatenate([texture] * 3, axis=1)] * 3, axis=0).astype(np.float64)
+    looked_up = (np.mod(uv_in * 2.0 - np.array([0.25, 0.0]), 1.0) + 1.0) / 3.0
+    got, want = bilinear(warped, st_out)[:, :3], bilinear(tiled, looked_up)[:, :3]
+    untransformed = bilinear(texture.astype(np.float64), uv_in)[:, :3]
+    assert psnr(got, want) >= 30.0, psnr(got, want)
+    assert psnr(untransformed, want) < psnr(got, want) - 10.0

@@ -21,7 +21,7 @@ ROOT = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.absp
 #: layer of each top-level module or package (a higher number may import a lower one)
 LAYERS = {
     "_version": 0, "errors": 0, "tolerances": 0, "files": 0, "_kernels": 0,
-    "model": 1, "triangles": 1, "udim": 1, "channels": 1, "mesh": 2, "raster": 2, "report": 2,
+    "model": 1, "triangles": 1, "udim": 1, "channels": 1, "texcoord": 1, "mesh": 2, "raster": 2, "report": 2,
     "runtime": 3, "options": 4,
     "read": 5, "correspond": 6, "uv": 7, "warp": 8, "material": 9, "shape": 10, "write": 11, "preview": 12,
     "pipeline": 13, "farm": 13, "__init__": 14, "cli": 15, "__main__": 16,

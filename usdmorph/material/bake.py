@@ -26,10 +26,11 @@ import numpy as np
 
 from .. import channels
 from ..mesh import triangulate
-from ..model import SURFACE_INPUTS, MaterialInput, MeshData, TextureRef, UVSet
+from ..model import SURFACE_INPUTS, Look, MaterialInput, MeshData, TextureRef, UVSet
 from ..read import image_read
 from ..read.image_bake import write_float_exr
 from ..read.textures import read_colour, read_mosaic
+from ..texcoord import apply as through
 from ..udim import tiles_used
 from ..warp.coverage import compute_coverage
 from ..warp.gutter import unpremultiply
@@ -45,8 +46,24 @@ BAKE_MIN, BAKE_MAX = 1024, 4096
 
 
 def needs_bake(mesh: MeshData) -> bool:
-    """The faces wear more than one material and they are not baked yet."""
-    return bool(mesh.looks) and not mesh.baked_from
+    """Not baked yet, and the faces wear more than one material, or a texture is looked up
+    through a transform of the mesh's UVs (``texcoord.py``: the baked atlas has none)."""
+    if mesh.baked_from:
+        return False
+    return bool(mesh.looks) or any(ref.transform for ref in _textures(mesh))
+
+
+def _textures(mesh: MeshData) -> list[TextureRef]:
+    refs = [mesh.texture] + [m.texture for m in mesh.material if m.texture is not None]
+    return [r for r in refs if r is not None]
+
+
+def _looks(mesh: MeshData) -> tuple:
+    """The looks to bake: the mesh's, or its one material on every face."""
+    if mesh.looks:
+        return mesh.looks
+    return (Look(faces=np.arange(len(mesh.face_counts), dtype=np.int64), texture=mesh.texture,
+                 material=mesh.material, binding=f"<{mesh.prim_path}>"),)
 
 
 def bake_size(mesh: MeshData) -> int:
@@ -99,6 +116,7 @@ def bake_looks(mesh: MeshData, role: str, scratch: str, filter: str = "bilinear"
     read. A mesh that wears one material is returned as it is."""
     if not needs_bake(mesh):
         return mesh
+    mesh = replace(mesh, looks=_looks(mesh))
     tris = triangulate(mesh.face_counts)
     size = size or bake_size(mesh)
     new_uv = atlas(mesh, tris, size)
@@ -113,7 +131,7 @@ def bake_looks(mesh: MeshData, role: str, scratch: str, filter: str = "bilinear"
     # the colour: every look's texture, premultiplied, in one layout
     images = []
     for look in mesh.looks:
-        img, grid, _tile = read_colour(look.texture, own_tri)
+        img, grid, _tile = read_colour(look.texture, through(look.texture.transform, own_tri))
         images.append((img, np.asarray(grid, dtype=np.float64)))
         read.append(look.texture)
     layout = images[0][0].channels
@@ -122,7 +140,8 @@ def bake_looks(mesh: MeshData, role: str, scratch: str, filter: str = "bilinear"
     colour = np.zeros((size, size, len(layout)), dtype=np.float32)
     for k, (look, (img, grid)) in enumerate(zip(mesh.looks, images)):
         pixels = channels.conform(img.pixels, img.channels, layout)
-        warped = warp_texture(pixels, coverage, own_tri / grid, wrap=look.texture.wrap, filter=filter)
+        warped = warp_texture(pixels, coverage, through(look.texture.transform, own_tri) / grid, wrap=look.texture.wrap,
+                              filter=filter)
         mine = where == k
         colour[mine] = warped[mine]
     colour_path = write_float_exr(os.path.join(folder, "looks-colour.exr"), colour)
@@ -161,20 +180,21 @@ def _bake_inputs(mesh: MeshData, tris, coverage, where, own_tri, atlas_tri, fold
                 continue
             ref = inp.texture
             read.append(ref)
+            looked_up = through(ref.transform, own_tri)  # the st this texture is read at
             key = (ref.resolved, ref.color_space, data)
             if key not in decoded:
                 if ref.udim_tiles:
-                    mosaic = read_mosaic(ref, ref.color_space, data=data, used=tiles_used(own_tri))
+                    mosaic = read_mosaic(ref, ref.color_space, data=data, used=tiles_used(looked_up))
                     decoded[key] = (mosaic.image, np.array([mosaic.columns, mosaic.rows], dtype=np.float64))
                 else:
                     decoded[key] = (image_read.read_texture(ref.resolved, ref.origin, ref.color_space, data=data), 1.0)
             img, grid = decoded[key]
             values = img.pixels if data else unpremultiply(img.pixels, img.channels)
             chosen = _select(values, img.channels, inp, mx_type)
-            warped = warp_texture(chosen, coverage, own_tri / grid, wrap=ref.wrap, filter=filter, signed=data)
-            if kind == "normal":  # from the material's own UV frames into the atlas's, on the same geometry
+            warped = warp_texture(chosen, coverage, looked_up / grid, wrap=ref.wrap, filter=filter, signed=data)
+            if kind == "normal":  # from the texture's own frames (the st it is read at) into the atlas's
                 tri_points = mesh.points[mesh.face_indices[tris.corners]]
-                reframe_normals(warped, coverage, own_tri, tri_points, atlas_tri)
+                reframe_normals(warped, coverage, looked_up, tri_points, atlas_tri)
             plane[mine] = warped[mine]
         path = write_float_exr(os.path.join(folder, f"looks-{name}.exr"), plane)
         baked = TextureRef(resolved=path, authored="", color_space="raw", identifier=mesh.layer,

@@ -34,6 +34,7 @@ class MtlxColour:
     value: tuple | None = None
     weight: float = 1.0
     origin: str = ""
+    transform: tuple = ()  # the st the image is looked up at (``texcoord.py``); () for the mesh's own
 
 
 def _read(path: str, where: str = ""):
@@ -125,7 +126,35 @@ def material_colour(path: str, name: str, where: str) -> MtlxColour:
         raise InputError(f"{node_name} is fed by a {node.getCategory()} node usdmorph cannot bake; bake it into an image, "
                          "or pass --source-texture/--target-texture FILE.")
     resolved, space = _image_file(node, path)
-    return MtlxColour(file=resolved, colorspace=space, weight=weight, origin=f"<{node.getNamePath()}.file> in {quote_path(path)}")
+    return MtlxColour(file=resolved, colorspace=space, weight=weight, origin=f"<{node.getNamePath()}.file> in {quote_path(path)}",
+                      transform=image_transform(node))
+
+
+def _vec(node, name: str, default):
+    inp = node.getInput(name)
+    value = inp.getValue() if inp is not None else None
+    if value is None:
+        return default
+    return tuple(float(v) for v in value) if hasattr(value, "__len__") else float(value)
+
+
+def image_transform(node) -> tuple:
+    """The map from the mesh's UVs to the st an image / tiledimage node reads (``texcoord.py``):
+    a tiledimage's uvtiling and uvoffset, then every place2d on its texcoord input, composed."""
+    from .. import texcoord
+
+    out = texcoord.tiled(_vec(node, "uvtiling", (1.0, 1.0)), _vec(node, "uvoffset", (0.0, 0.0))) \
+        if node.getCategory() == "tiledimage" else ()
+    inp = node.getInput("texcoord")
+    for _ in range(8):
+        place = inp.getConnectedNode() if inp is not None else None
+        if place is None or place.getCategory() != "place2d":
+            break
+        out = texcoord.compose(out, texcoord.place2d(_vec(place, "pivot", (0.0, 0.0)), _vec(place, "scale", (1.0, 1.0)),
+                                                     _vec(place, "rotate", 0.0), _vec(place, "offset", (0.0, 0.0)),
+                                                     int(_vec(place, "operationorder", 0.0))))
+        inp = place.getInput("texcoord")
+    return out
 
 
 def _image_file(node, path: str) -> tuple[str, str]:
@@ -173,6 +202,7 @@ class MtlxInput:
     scale: tuple = (1.0, 1.0, 1.0, 1.0)
     bias: tuple = (0.0, 0.0, 0.0, 0.0)
     value: float | tuple | None = None
+    transform: tuple = ()  # the st the image is looked up at (``texcoord.py``); () for the mesh's own
 
 
 #: the MaterialX categories of the surface shaders read, and the USD shader ids their names are under
@@ -219,7 +249,8 @@ def material_inputs(path: str, name: str, where: str, names_by_id: dict, types: 
                 scale = tuple(v * weight for v in scale[:3]) + scale[3:]
                 bias = tuple(v * weight for v in bias[:3]) + bias[3:]
             out.append(MtlxInput(name=preview, file=resolved, colorspace=space,
-                                 output="r" if mx_type == "float" else "rgb", scale=scale, bias=bias))
+                                 output="r" if mx_type == "float" else "rgb", scale=scale, bias=bias,
+                                 transform=image_transform(node)))
             continue
         if node is not None:
             raise InputError(f"<{shader.getNamePath()}.{own}> in {quote_path(path)} (mesh {where}) is fed by a "

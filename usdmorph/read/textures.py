@@ -77,7 +77,28 @@ def read_colour(ref, tri_st: np.ndarray) -> tuple[Image, tuple[int, int], tuple[
     if ref.weight != 1.0:  # standard_surface's base, open_pbr_surface's base_weight: colour, not alpha
         colour = 1 if img.channels.startswith("Y") else 3
         img.pixels[..., :colour] *= np.float32(ref.weight)
+    _scale_bias(img, ref)
     return img, grid, tile
+
+
+def _scale_bias(img, ref) -> None:
+    """A UsdUVTexture's scale and bias on the straight colour (and alpha), in place; the pixels
+    stay premultiplied where there is alpha."""
+    scale = tuple(getattr(ref, "scale", (1.0,) * 4))
+    bias = tuple(getattr(ref, "bias", (0.0,) * 4))
+    if scale == (1.0,) * 4 and bias == (0.0,) * 4:
+        return
+    px = img.pixels
+    colour = 1 if img.channels.startswith("Y") else 3
+    alpha = img.channels.endswith("A")
+    a = px[..., -1:] if alpha else None
+    straight = px[..., :colour] / np.where(a > 0, a, 1.0) if alpha else px[..., :colour]
+    straight = straight * np.float32(scale[:colour]) + np.float32(bias[:colour])
+    if alpha:
+        a = np.clip(a * np.float32(scale[3]) + np.float32(bias[3]), 0.0, 1.0)
+        px[..., -1:] = a
+        straight = straight * a
+    px[..., :colour] = straight
 
 
 def atlas_side(tile: tuple[int, int], ref) -> int:

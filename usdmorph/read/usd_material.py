@@ -11,6 +11,7 @@ import os
 import numpy as np
 from pxr import Ar, Sdf, Usd, UsdGeom, UsdShade
 
+from .. import texcoord
 from ..errors import InputError, InputNotFoundError, quote_path
 from ..model import SURFACE_INPUTS, MaterialInput, TextureRef
 
@@ -211,7 +212,47 @@ def _texture_ref(tex: UsdShade.Shader, where: str, flag: str, scratch: str | Non
         wrap = ("clamp", "clamp")
     return TextureRef(resolved=resolved, authored=authored, origin=origin, wrap=wrap,
                       color_space=color_space, identifier=identifier, udim_tiles=tiles,
-                      fallback=_vec4(tex, "fallback", 0.0)[:3] + (_vec4(tex, "fallback", 1.0)[3],))
+                      fallback=_vec4(tex, "fallback", 0.0)[:3] + (_vec4(tex, "fallback", 1.0)[3],),
+                      transform=st_transform(tex))
+
+
+def _value(shader: UsdShade.Shader, name: str, default):
+    inp = shader.GetInput(name)
+    value = inp.Get() if inp else None
+    if value is None:
+        return default
+    return tuple(float(v) for v in value) if hasattr(value, "__len__") else float(value)
+
+
+#: transforms of st followed at most, one after another
+_TRANSFORM_CHAIN = 8
+
+
+def st_transform(tex: UsdShade.Shader) -> tuple:
+    """The map from the mesh's UVs to the st ``tex`` is looked up at (``texcoord.py``): every
+    UsdTransform2d or MaterialX place2d between its ``st`` / ``texcoord`` input and the primvar
+    reader, composed; () when there is none."""
+    out: tuple = ()
+    inp = tex.GetInput("st") or tex.GetInput("texcoord")
+    for _ in range(_TRANSFORM_CHAIN):
+        sources = inp.GetConnectedSources()[0] if inp else []
+        if not sources:
+            break
+        node = UsdShade.Shader(sources[0].source.GetPrim())
+        kind = node.GetIdAttr().Get() if node else None
+        if kind == "UsdTransform2d":
+            step = texcoord.transform2d(_value(node, "scale", (1.0, 1.0)), _value(node, "rotation", 0.0),
+                                        _value(node, "translation", (0.0, 0.0)))
+            inp = node.GetInput("in")
+        elif kind == "ND_place2d_vector2":
+            step = texcoord.place2d(_value(node, "pivot", (0.0, 0.0)), _value(node, "scale", (1.0, 1.0)),
+                                    _value(node, "rotate", 0.0), _value(node, "offset", (0.0, 0.0)),
+                                    int(_value(node, "operationorder", 0.0)))
+            inp = node.GetInput("texcoord")
+        else:
+            break
+        out = texcoord.compose(out, step)
+    return out
 
 
 def _udim_tiles(attr: Usd.Attribute, authored: str, origin: str, where: str) -> tuple[str, tuple[tuple[int, str], ...]]:
@@ -300,7 +341,8 @@ def find_texture(prim: Usd.Prim, where: str, role: str, scratch: str | None = No
     # the material's opacity comes from this texture's alpha: the morph's opacity will too
     opacity_tex, output = _uv_texture(surface, "opacity", where)
     from_alpha = opacity_tex is not None and opacity_tex.GetPrim() == tex.GetPrim() and output == "a"
-    return dataclasses.replace(ref, opacity_from_alpha=from_alpha, weight=surface.weight("diffuseColor", where))
+    return dataclasses.replace(ref, opacity_from_alpha=from_alpha, weight=surface.weight("diffuseColor", where),
+                               scale=_vec4(tex, "scale", 1.0), bias=_vec4(tex, "bias", 0.0))
 
 
 def mtlx_binding(prim: Usd.Prim) -> tuple[str, str] | None:
@@ -342,7 +384,7 @@ def _document_colour(document: tuple[str, str], where: str, role: str, scratch: 
             raise InputNotFoundError(f"texture {quote_path(colour.file)} (from {colour.origin}) does not exist; fix the "
                                      f"document's file or fileprefix, or pass --{role}-texture FILE.")
         return TextureRef(resolved=colour.file, authored=colour.file, origin=colour.origin, color_space=colour.colorspace,
-                          weight=colour.weight)
+                          weight=colour.weight, transform=colour.transform)
     if not scratch:
         raise InputError(f"{colour.origin} is a constant colour and there is no scratch folder to bake it in; "
                          f"pass --{role}-texture FILE.")
@@ -365,7 +407,7 @@ def _document_inputs(document: tuple[str, str], where: str) -> tuple[MaterialInp
     for got in material_inputs(path, name, where, SURFACE_NAMES, types):
         if got.file:
             ref = TextureRef(resolved=got.file, authored=got.file, origin=f"{quote_path(path)} material {name!r}",
-                             color_space=got.colorspace)
+                             color_space=got.colorspace, transform=got.transform)
             out.append(MaterialInput(name=got.name, texture=ref, output=got.output, scale=got.scale, bias=got.bias))
         else:
             out.append(MaterialInput(name=got.name, value=got.value))
