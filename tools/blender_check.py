@@ -5,7 +5,7 @@ Run by hand (Blender is not a dependency: ``python3.11 -m venv B && B/bin/pip in
     python tools/blender_check.py OUT.usdc --blender-python B/bin/python [--render frame.png]
 
 This side reads the stage with usd-core (the points at the first, middle and last frame of the
-morph, the mesh's transform); the other side (``tools/blender_peer.py``, run with the Python that
+morph, every mesh's transform: a whole asset's meshes are compared as one cloud, and counted); the other side (``tools/blender_peer.py``, run with the Python that
 has bpy) imports the stage with ``bpy.ops.wm.usd_import``, reports the image each material's
 texture node loaded (and whether its pixels are there, not Blender's magenta "missing" image),
 the material inputs as Blender set them, the evaluated vertices at those frames in the USD
@@ -28,22 +28,25 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def stage_points(path: str) -> dict:
-    """The morph mesh's world-space points at its first, middle and last frame, and its name."""
+    """Every morph mesh's world-space points at the first, middle and last frame (one cloud: a
+    whole asset's meshes together), and how many meshes there are."""
     from pxr import Gf, Usd, UsdGeom, UsdSkel
 
     stage = Usd.Stage.Open(path)
-    mesh = next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))
+    meshes = [p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
     start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
     root = stage.GetDefaultPrim()
     if root and root.IsA(UsdSkel.Root):  # the blend-shape encoding: UsdSkel's own evaluation (in memory)
         UsdSkel.BakeSkinning(UsdSkel.Root(root), Gf.Interval(start, end))
     frames = [start, round(0.5 * (start + end)), end]
-    out = {"prim": str(mesh.GetPath()), "name": mesh.GetName(), "frames": frames, "points": {}}
+    out = {"prims": [str(m.GetPath()) for m in meshes], "frames": frames, "points": {}}
     for f in frames:
-        xform = np.array(UsdGeom.Xformable(mesh).ComputeLocalToWorldTransform(Usd.TimeCode(f)), dtype=np.float64)
-        pts = np.asarray(UsdGeom.Mesh(mesh).GetPointsAttr().Get(Usd.TimeCode(f)), dtype=np.float64)
-        world = np.c_[pts, np.ones(len(pts))] @ xform
-        out["points"][str(f)] = world[:, :3].tolist()
+        clouds = []
+        for mesh in meshes:
+            xform = np.array(UsdGeom.Xformable(mesh).ComputeLocalToWorldTransform(Usd.TimeCode(f)), dtype=np.float64)
+            pts = np.asarray(UsdGeom.Mesh(mesh).GetPointsAttr().Get(Usd.TimeCode(f)), dtype=np.float64)
+            clouds.append((np.c_[pts, np.ones(len(pts))] @ xform)[:, :3])
+        out["points"][str(f)] = np.concatenate(clouds).tolist()
     out["diagonal"] = float(np.linalg.norm(np.ptp(np.asarray(out["points"][str(frames[0])]), axis=0)))
     out["up_axis"] = str(UsdGeom.GetStageUpAxis(stage))
     return out
@@ -89,6 +92,7 @@ def main() -> int:
     log = theirs.get("log", "")
     report = {
         "stage": args.stage,
+        "meshes": {"stage": len(ours["prims"]), "blender": theirs.get("meshes", 0)},
         "images": theirs["images"],
         "material_inputs": theirs["inputs"],
         "point_error_share_of_diagonal": errors,
@@ -99,6 +103,7 @@ def main() -> int:
         "couldnt_get_file_input": "Couldn't get file input value" in log,
     }
     ok = (all(e <= args.tolerance for e in errors.values()) and theirs["images"]
+          and theirs.get("meshes", 0) == len(ours["prims"])
           and all(i["loaded"] and not i["magenta"] for i in theirs["images"]) and not report["couldnt_get_file_input"])
     report["ok"] = bool(ok)
     print(json.dumps(report, indent=2))

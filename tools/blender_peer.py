@@ -56,10 +56,12 @@ def main(job_path: str) -> int:
 
     images = []
     inputs = {}
-    for slot in obj.material_slots:
+    seen = set()
+    for slot in (s for o in meshes for s in o.material_slots):
         mat = slot.material
-        if mat is None or not mat.use_nodes:
+        if mat is None or not mat.use_nodes or mat.name in seen:
             continue
+        seen.add(mat.name)
         for node in mat.node_tree.nodes:
             if node.type == "TEX_IMAGE":
                 img = node.image
@@ -84,19 +86,22 @@ def main(job_path: str) -> int:
     for f in job["frames"]:
         scene.frame_set(int(round(f)))
         dg = bpy.context.evaluated_depsgraph_get()
-        ev = obj.evaluated_get(dg)
-        m = ev.to_mesh()
-        co = np.empty(len(m.vertices) * 3, np.float64)
-        m.vertices.foreach_get("co", co)
-        mat = np.array(ev.matrix_world, dtype=np.float64)
-        pts = np.c_[co.reshape(-1, 3), np.ones(len(m.vertices))] @ mat.T
-        pts = pts[:, :3]
-        if job["up_axis"] == "Y":  # Blender is Z-up: its importer turned the Y-up stage +90 degrees about X
-            pts = np.stack([pts[:, 0], pts[:, 2], -pts[:, 1]], axis=1)
-        frames[str(f)] = pts.tolist()
-        ev.to_mesh_clear()
+        clouds = []
+        for one in meshes:  # every mesh object: a whole asset's meshes as one cloud
+            ev = one.evaluated_get(dg)
+            m = ev.to_mesh()
+            co = np.empty(len(m.vertices) * 3, np.float64)
+            m.vertices.foreach_get("co", co)
+            mat = np.array(ev.matrix_world, dtype=np.float64)
+            pts = (np.c_[co.reshape(-1, 3), np.ones(len(m.vertices))] @ mat.T)[:, :3]
+            if job["up_axis"] == "Y":  # Blender is Z-up: its importer turned the Y-up stage +90 degrees about X
+                pts = np.stack([pts[:, 0], pts[:, 2], -pts[:, 1]], axis=1)
+            clouds.append(pts)
+            ev.to_mesh_clear()
+        frames[str(f)] = np.concatenate(clouds).tolist()
 
     answer = {"images": images, "inputs": inputs, "frames": frames, "import_seconds": round(import_s, 3),
+              "meshes": len(meshes),
               "version": bpy.app.version_string, "log": log["text"][-20000:]}
     if job["render"]:
         scene.frame_set(int(round(job["frames"][1])))

@@ -411,6 +411,10 @@ def rasterize_shared(inputs: Inputs, shared: Shared, o: SharedUVOptions) -> Shar
     tris, uv = inputs.tris, shared.uv
     shared_tri = uv.corners()[tris.corners] / np.array(shared.grid, dtype=np.float64)
     seams = find_seams(inputs.source.face_indices[tris.corners], uv.corner_index[tris.corners])
+    if inputs.source.looks:  # not across the edges where the source's materials meet
+        from .material.bake import face_looks
+
+        seams = seams.within(face_looks(inputs.source)[tris.face])
     reach = uv.quality.get("padding_texels") or (default_padding(shared.size) if o.padding is None else o.padding)
     raster = (shared.grid[0] * shared.size, shared.grid[1] * shared.size)
     coverage = compute_coverage(shared_tri, raster, seams=seams, reach=max(float(reach), 2.0))

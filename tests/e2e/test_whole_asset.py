@@ -201,3 +201,27 @@ def test_a_texture_transform_and_the_colour_scale_and_bias_are_what_a_renderer_s
 
     plain = bilinear(analytic_image(TEXTURE_SIZE).astype(np.float64), uv) * np.asarray(COLOUR_SCALE[:3]) + COLOUR_BIAS[:3]
     assert psnr(plain, want) < 25.0
+
+
+def test_a_packaged_asset_opens_with_its_textures_inside(tmp_path):
+    """The whole asset as a .usdz (its texture inside the package): read, baked and morphed as
+    the loose files are, the package named as the input."""
+    from pxr import UsdUtils
+
+    loose = write_asset(str(tmp_path / "in"))
+    usdz = str(tmp_path / "asset.usdz")
+    assert UsdUtils.CreateNewUsdzPackage(loose, usdz)
+    os.rename(str(tmp_path / "in"), str(tmp_path / "gone"))  # nothing beside the package to fall back on
+    out = str(tmp_path / "out" / "morph.usdc")
+    report = str(tmp_path / "r.json")
+    assert main([usdz, usdz, "-o", out, "--report", report, "-q"]) == 0
+    stage = Usd.Stage.Open(out)
+    colour = _image(stage, out, "mtlx_source_image")
+    source = str(tmp_path / "gone" / "asset.usda")
+    for part in PARTS:
+        faces, st, uv = _samples(stage, source, part)
+        got = bilinear(colour, st)[:, :3]
+        assert psnr(got, expected_colour(part, faces, uv)) >= 35.0, part
+    inputs = [a.path for a in stage.GetPrimAtPath("/morph/Body").GetAttribute("usdmorph:job:inputs").Get()]
+    assert any(p.endswith("asset.usdz") for p in inputs)
+    assert len(json.load(open(report))["source"]["materials"]) == 3

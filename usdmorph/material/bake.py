@@ -36,7 +36,6 @@ from ..warp.coverage import compute_coverage
 from ..warp.gutter import unpremultiply
 from ..warp.normals import reframe_normals
 from ..warp.resample import warp_texture
-from ..warp.seams import find_seams
 from .inputs import _end, _select
 
 log = logging.getLogger("usdmorph")
@@ -81,27 +80,45 @@ def bake_size(mesh: MeshData) -> int:
     return int(min(BAKE_MAX, max([BAKE_MIN, *sides])))
 
 
+def _cut_at_looks(mesh: MeshData) -> tuple[np.ndarray, np.ndarray]:
+    """((c,) the UV value of each corner, made distinct per look: the charts are cut where two
+    materials meet, so each gets its own gutter and no lookup blends one material into another;
+    (k,) the value each new one copies)."""
+    corner_look = np.repeat(face_looks(mesh), mesh.face_counts)
+    _u, cut = np.unique(mesh.uv.corner_index * max(len(mesh.looks), 1) + corner_look, return_inverse=True)
+    return cut.astype(np.int64), _u // max(len(mesh.looks), 1)
+
+
 def atlas(mesh: MeshData, tris, size: int) -> UVSet:
-    """The side's UV charts packed into [0, 1]², each at its share of the surface's area."""
+    """The side's UV charts, cut where materials meet, packed into [0, 1]², each at its share of
+    the surface's area."""
     from ..triangles import islands
     from ..uv.packing import pack
 
-    tri_values = mesh.uv.corner_index[tris.corners]
+    corner_index, value_of = _cut_at_looks(mesh)
+    values = mesh.uv.values[value_of]
+    tri_values = corner_index[tris.corners]
     count, labels = islands(tri_values)
     p = mesh.points[mesh.face_indices[tris.corners]]
     area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
     per_chart = np.bincount(labels, weights=area, minlength=count)
     shares = per_chart / per_chart.sum() if per_chart.sum() > 0 else np.full(count, 1.0 / max(count, 1))
-    packed = pack(mesh.uv.values, mesh.uv.corner_index, tris, labels, count, shares, size)
+    packed = pack(values, corner_index, tris, labels, count, shares, size)
     return UVSet(name="st", values=packed.values, corner_index=packed.corner_index, interpolation="faceVarying")
+
+
+def face_looks(mesh: MeshData) -> np.ndarray:
+    """(f,) the look each face wears (0 for all when the mesh has none)."""
+    face_look = np.zeros(len(mesh.face_counts), dtype=np.int64)
+    for k, look in enumerate(mesh.looks):
+        face_look[look.faces] = k
+    return face_look
 
 
 def _texel_looks(mesh: MeshData, tris, coverage) -> np.ndarray:
     """(h, w) the look each texel shows: its triangle's face's, a gutter texel its nearest
     covered texel's."""
-    face_look = np.zeros(len(mesh.face_counts), dtype=np.int64)
-    for k, look in enumerate(mesh.looks):
-        face_look[look.faces] = k
+    face_look = face_looks(mesh)
     tri = coverage.tri_id.astype(np.int64)
     if coverage.gutter_offsets is not None:
         h, w = tri.shape
@@ -121,8 +138,9 @@ def bake_looks(mesh: MeshData, role: str, scratch: str, filter: str = "bilinear"
     size = size or bake_size(mesh)
     new_uv = atlas(mesh, tris, size)
     atlas_tri = new_uv.corners()[tris.corners]
-    seams = find_seams(mesh.face_indices[tris.corners], new_uv.corner_index[tris.corners])
-    coverage = compute_coverage(atlas_tri, (size, size), seams=seams, reach=float(max(size // 256, 4)))
+    # the gutter: each chart's own colours dilated (no seam continuation: across a material's edge
+    # it would carry the other material in)
+    coverage = compute_coverage(atlas_tri, (size, size))
     where = _texel_looks(mesh, tris, coverage)
     own_tri = mesh.uv.corners()[tris.corners]
     folder = os.path.join(scratch, f"baked-{role}")

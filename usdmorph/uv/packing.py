@@ -17,6 +17,7 @@ no texel can see).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -182,9 +183,37 @@ def _proxies(own, boxed: np.ndarray, n_pieces: int):  # noqa: ARG001 - kept for 
             np.concatenate(out_pt_piece))
 
 
+#: an atlas is destroyed only this long after it was made (``_retire``)
+RETIRE_AFTER_S = 0.5
+#: ... or this long, once two newer ones exist
+RETIRE_SETTLED_S = 0.05
+_retired: list = []  # (when made, atlas) not yet destroyed
+
+
+def _retire(atlas=None) -> None:
+    """Keep ``atlas`` alive a while, and destroy those kept longer than ``RETIRE_AFTER_S``.
+
+    xatlas's task scheduler wakes its worker threads for shutdown without holding their mutex
+    (``~TaskScheduler``: ``wakeup = true; cv.notify_one(); join()``), so a worker that has just
+    finished ``generate``'s last task and is about to wait can miss the wake-up and wait for
+    ever, and the destructor's ``join`` with it, holding the GIL: the whole process hangs (seen
+    once in the suite, on a loaded machine, with the atlas destroyed milliseconds after its
+    ``generate``). Destroyed half a second later, its workers are long asleep and the wake-up
+    reaches them."""
+    now = time.monotonic()
+    if atlas is not None:
+        _retired.append((now, atlas))
+    # the oldest go first; one behind the two newest goes after a short settling time too, so
+    # a packing of many quick runs keeps few schedulers (each with a thread per core) alive
+    while _retired and (now - _retired[0][0] >= RETIRE_AFTER_S
+                        or (len(_retired) > 2 and now - _retired[0][0] >= RETIRE_SETTLED_S)):
+        _retired.pop(0)
+
+
 def _run_xatlas(uv32, idx, mats, tpu: float, res: int, pad: int):
     import xatlas
 
+    _retire()
     atlas = xatlas.Atlas()
     atlas.add_uv_mesh(uv32, idx, mats)
     options = xatlas.PackOptions()
@@ -193,6 +222,7 @@ def _run_xatlas(uv32, idx, mats, tpu: float, res: int, pad: int):
     options.bilinear = True
     options.texels_per_unit = tpu
     atlas.generate(xatlas.ChartOptions(), options)
+    _retire(atlas)  # this function's caller drops it: it is destroyed later (``_retire``)
     return atlas
 
 

@@ -45,6 +45,13 @@ class Seams:
     def __len__(self) -> int:
         return len(self.tri_a)
 
+    def within(self, tri_label: np.ndarray) -> Seams:
+        """Only the seam edges whose two triangles share a label (``tri_label`` (t,)): a baked
+        side's cuts where two materials meet are edges of the surface's look, which a gutter
+        must not carry across (each material's own colours dilate there instead)."""
+        keep = tri_label[self.tri_a] == tri_label[self.tri_b]
+        return Seams(self.tri_a[keep], self.tri_b[keep], self.a[keep], self.b[keep], self.chart)
+
 
 def find_seams(tri_points: np.ndarray, tri_values: np.ndarray) -> Seams:
     """The seams of a shared map.
