@@ -9,8 +9,8 @@ Each case is ``usdmorph.morph`` in this process (the reader and verifier childre
 timed from call to return: the *pair* (the source's five meshes onto the target's, a surface
 correspondence mesh by mesh) and the *self* morph (the source onto itself: one topology, index
 correspondence; both sides are still baked). The car kit's pairs are refused today as too loose
-a fit (issue 26), so the pair runs with the refusal's threshold lifted in this process: what is
-timed is the work a successful run does. Printed: the median of each, their ratio, and the
+a fit (issue 26), so the pair runs with ``accept_poor_match``: what is timed is the work a
+successful run does. Printed: the median of each, their ratio, and the
 steps' times of the last run of each.
 """
 
@@ -37,9 +37,6 @@ def main() -> int:
     ap.add_argument("--pair", default="ambulance:sedan", help="SOURCE:TARGET vehicles of the kit")
     args = ap.parse_args()
     import usdmorph
-    import usdmorph.correspond.match as match
-
-    match.POOR_AREA = 1.0  # see the docstring: the car pairs' fit is refused today
     source, target = args.pair.split(":")
     times: dict[str, list[float]] = {"pair": [], "self": []}
     steps = {}
@@ -47,7 +44,8 @@ def main() -> int:
         for run in range(args.runs):
             for case, (a, b) in (("pair", (source, target)), ("self", (source, source))):
                 t0 = time.perf_counter()
-                r = usdmorph.morph(_car(a), _car(b), os.path.join(tmp, f"{case}_{run}.usdc"), force=True)
+                r = usdmorph.morph(_car(a), _car(b), os.path.join(tmp, f"{case}_{run}.usdc"), force=True,
+                                   accept_poor_match=True)
                 times[case].append(time.perf_counter() - t0)
                 steps[case] = r.report["timings_s"]
     med = {k: statistics.median(v) for k, v in times.items()}

@@ -263,6 +263,11 @@ class CorrespondenceOptions:
                                    help='pairs of points that must land on each other: {"landmarks": [{"name": "eye", '
                                    '"source": [x, y, z] or {"vertex": N}, "target": ...}]}, positions in each stage\'s '
                                    "world space; needed where the shapes differ (see the README)")
+    # whether a poor fit is written changes no byte of what is written: not hashed
+    accept_poor_match: bool = option(False, cli="flag",
+                                     help="write the morph even where the surface fit leaves more than 10%% of the "
+                                     "target's area farther than 2%% of its diagonal from the source (refused by "
+                                     "default, exit 65); the log warns with the figures")
 
 
 @dataclass(frozen=True)

@@ -76,4 +76,16 @@ def test_the_ambulance_into_the_sedan_is_refused_as_too_loose_a_fit_and_nothing_
     assert code == 65
     line = [x for x in err.splitlines() if x.startswith("usdmorph: error: ")]
     assert len(line) == 1 and "mesh by mesh" in line[0] and "</ambulance>" in line[0], err
+    assert "--accept-poor-match" in line[0]
     assert not out.exists() and not (tmp_path / "out").exists()
+
+
+def test_the_ambulance_into_the_sedan_accepted_as_it_is_looks_like_each_car_at_each_end(tmp_path, capsys):
+    """With --accept-poor-match the morph is written, with a warning giving the figure; the
+    colours meet issue 25's goals at both ends (the shape is what falls short)."""
+    out = str(tmp_path / "car.usdc")
+    assert main([_car("ambulance"), _car("sedan"), "-o", out, "--accept-poor-match"]) == 0
+    err = capsys.readouterr().err
+    assert "written as it is (--accept-poor-match)" in err
+    got = _fidelity(out)
+    assert got["first_frame"]["psnr_db"] >= 35.0 and got["last_frame"]["psnr_db"] >= 30.0, got

@@ -111,17 +111,14 @@ def test_a_whole_asset_morphs_onto_a_deformed_copy_by_its_points(tmp_path):
         assert np.allclose(got, own @ xf[:3, :3] + xf[3, :3], atol=1e-5), part
 
 
-def test_a_surface_correspondence_fits_each_mesh_onto_its_own_counterpart(tmp_path, monkeypatch):
+def test_a_surface_correspondence_fits_each_mesh_onto_its_own_counterpart(tmp_path):
     """Two topologies' worth of freedom, one asset each side: the wheel (moved) must end on the
     target's wheel and the body on the target's body, not on whichever surface is nearest.
     What is tested is the pairing and each mesh's projection onto its own counterpart; the bent
     fit itself pulls a flat 2 x 2 grid's border in by a tenth of a cell (a known weakness of the
-    fit on coarse flat meshes), which the poor-match refusal would stop, so it is lifted here."""
-    import usdmorph.correspond.match as match
-
-    monkeypatch.setattr(match, "POOR_AREA", 1.0)
+    fit on coarse flat meshes), which the poor-match refusal would stop: it is accepted here."""
     target = write_asset(str(tmp_path / "tgt"), wheel_at=(2.6, 0.4, 0.3))
-    _source, out, report = _morph(tmp_path, "--correspondence", "surface", target=target)
+    _source, out, report = _morph(tmp_path, "--correspondence", "surface", "--accept-poor-match", target=target)
     pairs = {(p["source"], p["target"]) for p in report["correspondence"]["by_mesh"]}
     assert pairs == {("Body", "Body"), ("Wheel/geo", "Wheel/geo")}
     stage = Usd.Stage.Open(out)

@@ -145,10 +145,11 @@ def _wrapped(src: MeshData, tgt: MeshData, end: np.ndarray, hit_tri, hit_bary, t
 
 
 def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks: str | None,
-                  progress=None, refuse: bool = True) -> tuple[MeshData, Match]:
+                  progress=None, poor: str = "refuse") -> tuple[MeshData, Match]:
     """The surface correspondence of ``src`` onto ``tgt`` (both in the source's frame):
-    (the wrapped target, the match). Raises ``InputError`` when the match is poor (unless not
-    ``refuse``: a part of a whole asset, judged with the whole)."""
+    (the wrapped target, the match). A poor match (``_judge``) raises ``InputError`` (``poor``
+    "refuse"), is logged ("warn": ``--accept-poor-match``) or passes ("ignore": a part of a whole
+    asset, judged with the whole)."""
     from .fit import nonrigid, thin_plate  # scipy's interpolate and spatial: 0.5 s, for this step only
 
     started = time.perf_counter()
@@ -177,14 +178,11 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
                                   axis=1) / max(t_surf.diagonal, TINY)
         figures["landmarks"] = [{"name": n, "residual": float(r), "snapped": [float(v) for v in s]}
                                 for n, r, s in zip(placed.names, residual, placed.snapped / max(t_surf.diagonal, TINY))]
-    uncovered = 1.0 - figures["target_covered"]
-    if refuse and uncovered > POOR_AREA:
+    if poor != "ignore" and 1.0 - figures["target_covered"] > POOR_AREA:
         hint = ("give landmarks (--landmarks FILE.json) on the feature parts" if placed is None
                 else "add landmarks where the shapes differ most")
-        raise InputError(f"{_where(src)} does not match {_where(tgt)} well enough: {uncovered:.0%} of the target's "
-                         f"area lies farther than {POOR_DISTANCE:.0%} of its diagonal from the fitted source (at most "
-                         f"{POOR_AREA:.0%} may); mean distance {figures['target_to_fitted']['mean']:.2%}, alignment "
-                         f"residual {sim.residual:.2%}; {hint}.")
+        _judge(f"{_where(src)} does not match {_where(tgt)} well enough", figures,
+               f"alignment residual {sim.residual:.2%}", hint, poor)
     labels = islands(weld(tgt.uv, tgt.face_indices).corner_index[t_tri])[1]  # charts of a map written per corner
     corner_island = labels[hit.tri][vtris]
     straddles = ~((corner_island[:, 0] == corner_island[:, 1]) & (corner_island[:, 1] == corner_island[:, 2]))
@@ -195,6 +193,18 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
     match = Match(target=tgt, surface=t_surf, target_st=target_st, end=end, straddles=straddles, figures=figures,
                   fitted=fitted)
     return wrapped, match
+
+
+def _judge(what: str, figures: dict, detail: str, hint: str, poor: str) -> None:
+    """A poor match's one line: raised as an ``InputError`` (``poor`` "refuse"), or logged as a
+    warning when the user accepts it ("warn")."""
+    figure = (f"{1.0 - figures['target_covered']:.0%} of the target's area lies farther than {POOR_DISTANCE:.0%} of "
+              f"its diagonal from the fitted source (at most {POOR_AREA:.0%} may); mean distance "
+              f"{figures['target_to_fitted']['mean']:.2%}; {detail}")
+    if poor == "warn":
+        log.warning("%s: %s; written as it is (--accept-poor-match)", what, figure)
+        return
+    raise InputError(f"{what}: {figure}; {hint}, or pass --accept-poor-match to write it as it is.")
 
 
 def part_of(mesh: MeshData, part) -> MeshData:
@@ -241,7 +251,7 @@ def pair_parts(src: MeshData, tgt: MeshData) -> list[tuple[int, int]] | None:
     return [(int(r), int(c)) for r, c in zip(rows, cols)]
 
 
-def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None) -> tuple[MeshData, Match]:
+def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None, poor: str = "refuse") -> tuple[MeshData, Match]:
     """``surface_match`` mesh by mesh (``pair_parts``), the results joined: one surface, one
     match, measured on the whole. A pair that matches poorly is refused by name."""
     started = time.perf_counter()
@@ -251,7 +261,7 @@ def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None) -> t
         log.info("fitting %s onto %s", src.parts[i].name, tgt.parts[j].name)
         wrapped, match = surface_match(s_part, t_part, triangulate(s_part.face_counts).corners, None,
                                        progress=(lambda step, k=k: progress(f"{k + 1}/{len(pairs)}, {step}"))
-                                       if progress else None, refuse=False)
+                                       if progress else None, poor="ignore")
         ends.append(match.end)
         fitted.append(match.fitted)
         corner_st.append(wrapped.uv.values[wrapped.uv.corner_index])
@@ -264,14 +274,11 @@ def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None) -> t
     t_surf = Surface(tgt.points, tgt.face_indices[t_tri])
     vtris = src.face_indices[triangulate(src.face_counts).corners]
     figures = measure(end, bent, vtris, t_surf, np.linalg.norm(bent - end, axis=1))
-    uncovered = 1.0 - figures["target_covered"]
-    if uncovered > POOR_AREA:  # judged on the whole, as one mesh is
+    if poor != "ignore" and 1.0 - figures["target_covered"] > POOR_AREA:  # judged on the whole, as one mesh is
         worst = min(fits, key=lambda f: f["target_covered"])
-        raise InputError(f"{_where(src)} does not match {_where(tgt)} well enough, mesh by mesh: {uncovered:.0%} of the "
-                         f"target's area lies farther than {POOR_DISTANCE:.0%} of its diagonal from the fitted source (at "
-                         f"most {POOR_AREA:.0%} may); mean distance {figures['target_to_fitted']['mean']:.2%}; the worst "
-                         f"pair, {worst['source']} onto {worst['target']}, covers {worst['target_covered']:.0%} of its "
-                         "target mesh; give landmarks (--landmarks FILE.json) on the feature parts.")
+        _judge(f"{_where(src)} does not match {_where(tgt)} well enough, mesh by mesh", figures,
+               f"the worst pair, {worst['source']} onto {worst['target']}, covers {worst['target_covered']:.0%} of its "
+               "target mesh", "give landmarks (--landmarks FILE.json) on the feature parts", poor)
     figures = {"method": "surface", "alignment": {"method": "automatic, mesh by mesh"}, "by_mesh": fits, **figures,
                "straddling_triangles": int(np.concatenate(straddles).sum()), "shared_map_from": "source",
                "time_s": round(time.perf_counter() - started, 3)}
