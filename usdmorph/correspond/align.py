@@ -20,6 +20,9 @@ REFINE_STEPS = 30
 COARSE_STEPS = 6
 #: points drawn from each surface for the refinement
 REFINE_SAMPLES = 2000
+#: refinement steps of a whole asset's part from the wholes' alignment (its start is near: on the
+#: car kit 12 steps end where 30 do, 6 fall short)
+PART_REFINE_STEPS = 12
 #: a candidate within this share of the best residual is as good: the unturned one is kept then
 TIE_SHARE = 0.05
 
@@ -146,6 +149,14 @@ def automatic(source: Surface, target: Surface) -> Similarity:
     if found[0].residual <= best.residual * (1.0 + TIE_SHARE):  # as good unturned: keep the inputs' own pose
         best = found[0]
     return Similarity(best.rotation, best.scale, best.offset, "automatic", best.residual, len(rotations))
+
+
+def from_start(start: Similarity, source: Surface, target: Surface, steps: int = PART_REFINE_STEPS) -> Similarity:
+    """``start`` refined (``_refine``): for a part of a whole asset, from the alignment of the
+    wholes, which already says how the part is turned (a wheel's candidate turns are alike)."""
+    s_pts, t_pts = _draw(source, REFINE_SAMPLES, 1), _draw(target, REFINE_SAMPLES, 2)
+    found = _refine(start, source, target, s_pts, t_pts, steps)
+    return Similarity(found.rotation, found.scale, found.offset, "from the whole's alignment", found.residual, 1)
 
 
 def from_landmarks(source_points: np.ndarray, target_points: np.ndarray, source: Surface,

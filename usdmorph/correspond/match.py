@@ -82,9 +82,11 @@ def _landmarks(path: str, src: MeshData, tgt: MeshData, s_surf: Surface, t_surf:
     return place(read_landmarks(path), path, s_surf, t_surf, src.prim_path, tgt.prim_path, to_source_frame)
 
 
-def _alignment(s_surf: Surface, t_surf: Surface, placed: Placed | None) -> align.Similarity:
+def _alignment(s_surf: Surface, t_surf: Surface, placed: Placed | None, start=None) -> align.Similarity:
     if placed is not None and align.spans_plane(placed.source_point, s_surf.diagonal):
         return align.from_landmarks(placed.source_point, placed.target_point, s_surf, t_surf)
+    if start is not None:
+        return align.from_start(start, s_surf, t_surf)
     return align.automatic(s_surf, t_surf)
 
 
@@ -145,11 +147,12 @@ def _wrapped(src: MeshData, tgt: MeshData, end: np.ndarray, hit_tri, hit_bary, t
 
 
 def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks: str | None,
-                  progress=None, poor: str = "refuse") -> tuple[MeshData, Match]:
+                  progress=None, poor: str = "refuse", start=None) -> tuple[MeshData, Match]:
     """The surface correspondence of ``src`` onto ``tgt`` (both in the source's frame):
     (the wrapped target, the match). A poor match (``_judge``) raises ``InputError`` (``poor``
     "refuse"), is logged ("warn": ``--accept-poor-match``) or passes ("ignore": a part of a whole
-    asset, judged with the whole)."""
+    asset, judged with the whole). ``start``: a similarity to refine instead of the automatic
+    alignment's candidates (a part of a whole asset: the wholes' alignment)."""
     from .fit import nonrigid, thin_plate  # scipy's interpolate and spatial: 0.5 s, for this step only
 
     started = time.perf_counter()
@@ -158,7 +161,7 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
     vtris = src.face_indices[src_tris]
     s_surf = Surface(src.points, vtris)
     placed = _landmarks(landmarks, src, tgt, s_surf, t_surf) if landmarks else None
-    sim = _alignment(s_surf, t_surf, placed)
+    sim = _alignment(s_surf, t_surf, placed, start)
     aligned = sim.apply(src.points)
     lm = None
     if placed is not None:
@@ -218,11 +221,12 @@ def part_of(mesh: MeshData, part) -> MeshData:
                                uv=uv, parts=(), looks=(), subsets=part.subsets)
 
 
-def pair_parts(src: MeshData, tgt: MeshData) -> list[tuple[int, int]] | None:
+def pair_parts(src: MeshData, tgt: MeshData) -> tuple[list[tuple[int, int]], align.Similarity] | None:
     """Which target mesh each source mesh goes onto, when both sides are whole assets of as
     many meshes: after the similarity that aligns the wholes, the assignment of least total cost
     (centroid distance as a share of the target's diagonal, plus the log of the area ratio), so
-    a body goes onto the body and each wheel onto the wheel nearest its place. None otherwise."""
+    a body goes onto the body and each wheel onto the wheel nearest its place; with the wholes'
+    alignment, which each pair's fit starts from. None otherwise."""
     if not (src.parts and tgt.parts) or len(src.parts) != len(tgt.parts):
         return None
     from scipy.optimize import linear_sum_assignment
@@ -248,10 +252,11 @@ def pair_parts(src: MeshData, tgt: MeshData) -> list[tuple[int, int]] | None:
     cost = np.array([[np.linalg.norm(a - b) / max(t_surf.diagonal, TINY) + abs(np.log(sa / ta)) for b, ta in tc]
                      for a, sa in sc])
     rows, cols = linear_sum_assignment(cost)
-    return [(int(r), int(c)) for r, c in zip(rows, cols)]
+    return [(int(r), int(c)) for r, c in zip(rows, cols)], sim
 
 
-def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None, poor: str = "refuse") -> tuple[MeshData, Match]:
+def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None, poor: str = "refuse",
+                        start=None) -> tuple[MeshData, Match]:
     """``surface_match`` mesh by mesh (``pair_parts``), the results joined: one surface, one
     match, measured on the whole. A pair that matches poorly is refused by name."""
     started = time.perf_counter()
@@ -261,7 +266,7 @@ def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None, poor
         log.info("fitting %s onto %s", src.parts[i].name, tgt.parts[j].name)
         wrapped, match = surface_match(s_part, t_part, triangulate(s_part.face_counts).corners, None,
                                        progress=(lambda step, k=k: progress(f"{k + 1}/{len(pairs)}, {step}"))
-                                       if progress else None, poor="ignore")
+                                       if progress else None, poor="ignore", start=start)
         ends.append(match.end)
         fitted.append(match.fitted)
         corner_st.append(wrapped.uv.values[wrapped.uv.corner_index])

@@ -33,7 +33,7 @@ from ..read.textures import read_colour, read_mosaic
 from ..texcoord import apply as through
 from ..udim import tiles_used
 from ..warp.coverage import compute_coverage
-from ..warp.gutter import unpremultiply
+from ..warp.gutter import nearest_known, unpremultiply
 from ..warp.normals import reframe_normals
 from ..warp.resample import warp_texture
 from .inputs import _end, _select
@@ -127,6 +127,19 @@ def _texel_looks(mesh: MeshData, tris, coverage) -> np.ndarray:
     return face_look[tris.face[np.maximum(tri, 0)]]
 
 
+def _only(coverage, tris, mesh: MeshData, k: int, cache: dict):
+    """The coverage of look ``k``'s triangles alone (the others' texels are gutter to it, filled
+    from its own), so each look samples only its own texels: a kit's 32² swatch read at UVs of
+    +-46 supersamples every texel 64 times, once per look instead of once per look per texel."""
+    if k not in cache:
+        mine = face_looks(mesh)[tris.face] == k
+        tri_id = np.where((coverage.tri_id >= 0) & mine[np.maximum(coverage.tri_id, 0)], coverage.tri_id, -1)
+        hit = tri_id >= 0
+        cache[k] = replace(coverage, tri_id=tri_id.astype(coverage.tri_id.dtype), inside=coverage.inside & hit,
+                           gutter_offsets=nearest_known(hit) if hit.any() and not hit.all() else None)
+    return cache[k]
+
+
 def bake_looks(mesh: MeshData, role: str, scratch: str, filter: str = "bilinear", size: int | None = None) -> MeshData:
     """``mesh`` with its looks baked (module docstring): a fresh ``uv`` atlas, ``texture`` the
     baked colour, ``material`` the baked (or constant) other inputs, ``baked_from`` every texture
@@ -156,10 +169,11 @@ def bake_looks(mesh: MeshData, role: str, scratch: str, filter: str = "bilinear"
     for img, _grid in images[1:]:
         layout = channels.common_layout(layout, img.channels)
     colour = np.zeros((size, size, len(layout)), dtype=np.float32)
+    alone: dict = {}  # look -> the coverage of its triangles alone (``_only``)
     for k, (look, (img, grid)) in enumerate(zip(mesh.looks, images)):
         pixels = channels.conform(img.pixels, img.channels, layout)
-        warped = warp_texture(pixels, coverage, through(look.texture.transform, own_tri) / grid, wrap=look.texture.wrap,
-                              filter=filter)
+        warped = warp_texture(pixels, _only(coverage, tris, mesh, k, alone), through(look.texture.transform, own_tri) / grid,
+                              wrap=look.texture.wrap, filter=filter)
         mine = where == k
         colour[mine] = warped[mine]
     colour_path = write_float_exr(os.path.join(folder, "looks-colour.exr"), colour)
@@ -167,14 +181,14 @@ def bake_looks(mesh: MeshData, role: str, scratch: str, filter: str = "bilinear"
     texture = TextureRef(resolved=colour_path, authored="", color_space="raw", identifier=mesh.layer, wrap=("clamp", "clamp"),
                          origin=f"the {len(mesh.looks)} materials of {mesh.prim_path} (baked into one atlas)",
                          opacity_from_alpha=any(look.texture.opacity_from_alpha for look in mesh.looks))
-    material, more = _bake_inputs(mesh, tris, coverage, where, own_tri, atlas_tri, folder, filter)
+    material, more = _bake_inputs(mesh, tris, coverage, where, own_tri, atlas_tri, folder, filter, alone)
     read += more
     log.info("%s: %d materials baked into one %dx%d atlas (%s)", role, len(mesh.looks), size, size,
              "; ".join(names[:6]) + (" ..." if len(names) > 6 else ""))
     return replace(mesh, uv=new_uv, texture=texture, material=material, baked_from=tuple(read))
 
 
-def _bake_inputs(mesh: MeshData, tris, coverage, where, own_tri, atlas_tri, folder: str, filter: str):
+def _bake_inputs(mesh: MeshData, tris, coverage, where, own_tri, atlas_tri, folder: str, filter: str, alone: dict):
     """(the other inputs, the textures read): per ``SURFACE_INPUTS`` name any look authors, one
     constant where every look has the same, else one baked texture."""
     by_look = [{m.name: m for m in look.material} for look in mesh.looks]
@@ -209,7 +223,8 @@ def _bake_inputs(mesh: MeshData, tris, coverage, where, own_tri, atlas_tri, fold
             img, grid = decoded[key]
             values = img.pixels if data else unpremultiply(img.pixels, img.channels)
             chosen = _select(values, img.channels, inp, mx_type)
-            warped = warp_texture(chosen, coverage, looked_up / grid, wrap=ref.wrap, filter=filter, signed=data)
+            warped = warp_texture(chosen, _only(coverage, tris, mesh, k, alone), looked_up / grid, wrap=ref.wrap,
+                                  filter=filter, signed=data)
             if kind == "normal":  # from the texture's own frames (the st it is read at) into the atlas's
                 tri_points = mesh.points[mesh.face_indices[tris.corners]]
                 reframe_normals(warped, coverage, looked_up, tri_points, atlas_tri)
