@@ -219,12 +219,38 @@ def _under_lock(source: str, target: str, output: str, o: MorphOptions, scratch:
     schedule.enter(_kernels.threads(o.run.threads))  # the cap is per thread: the map's thread sets its own
     for note in notes:
         log.warning("%s", note)
-    src, tgt = (bake_side(mesh, role, o.textures, scratch, timer) for role, mesh in (("source", src), ("target", tgt)))
+    same = _same_input(src, tgt)
+    src = bake_side(src, "source", o.textures, scratch, timer)
+    if same and src.baked_from:  # one asset read twice (a self-morph): its bake is the source's
+        reporting.log_parts("target", tgt)
+        tgt = replace(tgt, uv=src.uv, texture=src.texture, material=src.material, looks=src.looks,
+                      baked_from=src.baked_from)
+    else:
+        tgt = bake_side(tgt, "target", o.textures, scratch, timer)
     commit.check_output(output, [source, target, src.texture.resolved, tgt.texture.resolved], o.run.force)
     # the verifier's interpreter and libraries load while this process builds the shared map,
     # on the core that map leaves idle (not while the EXRs are encoded, which need both)
     verifier = schedule.own(Child("usdmorph.write.verify", nice=VERIFIER_NICE)) if o.run.isolate else None
     return _steps(output, o, RunState(scratch, timer, schedule, verifier, o.run.threads), src, tgt)
+
+
+def _same_input(src: MeshData, tgt: MeshData) -> bool:
+    """Both sides are one input read alike: the same layer, prim and variants, the same points
+    and faces (after the target was put in the source's frame) and the same looks."""
+    def ref(r):  # a colour the reader baked into the scratch folder: by what it was baked from
+        return replace(r, resolved="") if r is not None and not r.authored else r
+
+    def inputs(material):
+        return tuple(replace(m, texture=ref(m.texture)) for m in material)
+
+    return (os.path.realpath(src.layer) == os.path.realpath(tgt.layer) and src.prim_path == tgt.prim_path
+            and src.variants == tgt.variants and ref(src.texture) == ref(tgt.texture)
+            and inputs(src.material) == inputs(tgt.material) and len(src.looks) == len(tgt.looks)
+            and all(ref(a.texture) == ref(b.texture) and inputs(a.material) == inputs(b.material)
+                    and np.array_equal(a.faces, b.faces) for a, b in zip(src.looks, tgt.looks))
+            and np.array_equal(src.points, tgt.points) and np.array_equal(src.face_counts, tgt.face_counts)
+            and np.array_equal(src.face_indices, tgt.face_indices)
+            and np.array_equal(src.uv.corners(), tgt.uv.corners()))
 
 
 def bake_side(mesh: MeshData, role: str, o: TextureOptions, scratch: str, timer) -> MeshData:

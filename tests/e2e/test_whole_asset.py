@@ -81,11 +81,13 @@ def test_every_mesh_every_material_each_end_looks_like_itself(tmp_path):
     names = {s.GetPrim().GetName(): list(s.GetIndicesAttr().Get()) for s in UsdGeom.Subset.GetAllGeomSubsets(body)}
     assert names == {"painted": list(range(8)), "plain": list(range(8, 16))}
     assert [m["name"] for m in report["source"]["meshes"]] == ["Body", "Wheel/geo"]
+    assert "bake_target" in report["timings_s"]  # another variant: baked on its own
     assert sorted(m["faces"] for m in report["source"]["materials"]) == [4, 8, 8]
 
 
 def test_the_primvar_colours_are_exact_and_every_look_texture_is_a_job_input(tmp_path):
-    _source, out, _report = _morph(tmp_path)
+    _source, out, report = _morph(tmp_path)
+    assert "bake_source" in report["timings_s"] and "bake_target" not in report["timings_s"]  # one asset, one bake
     stage = Usd.Stage.Open(out)
     wheel = _image(stage, out, "mtlx_source_image")
     faces, st, _uv = _samples(stage, str(tmp_path / "in" / "asset.usda"), "Wheel/geo")
@@ -222,3 +224,23 @@ def test_a_packaged_asset_opens_with_its_textures_inside(tmp_path):
     inputs = [a.path for a in stage.GetPrimAtPath("/morph/Body").GetAttribute("usdmorph:job:inputs").Get()]
     assert any(p.endswith("asset.usdz") for p in inputs)
     assert len(json.load(open(report))["source"]["materials"]) == 3
+
+
+def test_meshes_read_through_their_only_uv_set_are_said_in_one_line(tmp_path, capsys):
+    """Every mesh of the asset has its UVs as primvars:uvmap, not st, and nothing names the set:
+    one line says so for all of them (not one per mesh per side)."""
+    source = write_asset(str(tmp_path / "in"))
+    layer = Sdf.Layer.FindOrOpen(source)
+    stage = Usd.Stage.Open(layer)
+    for path in ("/Asset/Body", "/Asset/Wheel/geo"):
+        prim = stage.GetPrimAtPath(path)
+        pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar("st")
+        values, interp = pv.Get(), pv.GetInterpolation()
+        UsdGeom.PrimvarsAPI(prim).RemovePrimvar("st")
+        UsdGeom.PrimvarsAPI(prim).CreatePrimvar("uvmap", Sdf.ValueTypeNames.TexCoord2fArray, interp).Set(values)
+    layer.Save()
+    out = str(tmp_path / "out" / "morph.usdc")
+    assert main([source, source, "-o", out]) == 0
+    said = [line for line in capsys.readouterr().err.splitlines() if "only UV set" in line]
+    assert len(said) == 1 and "2 meshes" in said[0], said
+    assert "</Asset/Body>" in said[0] and "</Asset/Wheel/geo>" in said[0] and "primvars:uvmap" in said[0]

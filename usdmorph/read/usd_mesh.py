@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 
 import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom, UsdShade
@@ -145,9 +146,33 @@ def read_inputs(source: str, target: str, source_prim: str | None, target_prim: 
         check_mesh(mesh)
         meshes.append(mesh)
     src, tgt = meshes
+    notes = _coalesced(notes)
     converted, note = convert_frame(tgt.points, tgt.up_axis, tgt.meters_per_unit, src.up_axis, src.meters_per_unit)
     tgt = dataclasses.replace(tgt, points=converted, conversion=note)
     return src, tgt, notes
+
+
+_ONLY_UV_SET = re.compile(r"^mesh (?P<layer>'.*') (?P<prim><[^>]*>) has no primvars:st; its only UV set, "
+                          r"primvars:(?P<name>\S+), is read instead$")
+
+
+def _coalesced(notes: list[str]) -> list[str]:
+    """The notes with one line for all the meshes of a layer read through the same only UV set
+    (a car kit's five meshes and their ``map1``), where there would be one line each."""
+    groups: dict = {}
+    for k, note in enumerate(notes):
+        m = _ONLY_UV_SET.match(note)
+        if m:
+            groups.setdefault((m["layer"], m["name"]), []).append((k, m["prim"]))
+    drop, first = set(), {}
+    for (layer, name), found in groups.items():
+        if len(found) > 1:
+            drop |= {k for k, _p in found[1:]}
+            distinct = list(dict.fromkeys(p for _k, p in found))  # one layer as both inputs: each mesh once
+            prims = ", ".join(distinct[:6]) + (" ..." if len(distinct) > 6 else "")
+            first[found[0][0]] = (f"{len(distinct)} meshes of {layer} have no primvars:st; each one's only UV set, "
+                                  f"primvars:{name}, is read instead: {prims}")
+    return [first.get(k, note) for k, note in enumerate(notes) if k not in drop]
 
 
 def _read_root(stage: Usd.Stage, prim_path: str | None) -> str:
