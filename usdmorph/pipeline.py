@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import os
+import sys
 import tempfile
 import time
 from dataclasses import dataclass, field, replace
@@ -177,6 +178,9 @@ def morph(source: str, target: str, output: str, options: MorphOptions | None = 
     finally:
         if not done:
             commit.remove_if_empty(created)
+        packing = sys.modules.get("usdmorph.uv.packing")
+        if packing is not None:  # the run's xatlas atlases, kept a moment after their use
+            packing.release()
 
 
 #: the verifier starts seconds before its job: at a lower priority, so that meanwhile it takes

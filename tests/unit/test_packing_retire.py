@@ -25,3 +25,14 @@ def test_an_atlas_outlives_the_packing_that_made_it_and_goes_later(monkeypatch):
     clock[0] += packing.RETIRE_AFTER_S
     packing._retire()
     assert packing._retired == []  # old enough: destroyed
+
+
+def test_the_end_of_a_run_releases_every_atlas_it_kept(monkeypatch):
+    pytest.importorskip("xatlas")
+    monkeypatch.setattr(packing, "_retired", [])
+    monkeypatch.setattr(packing, "RETIRE_AFTER_S", 0.05)
+    uv = np.array([[0, 0], [1, 0], [0, 1]], dtype=np.float32)
+    packing._run_xatlas(uv, np.array([[0, 1, 2]], dtype=np.uint32), np.zeros((1, 1), dtype=np.uint32), 64.0, 0, 2)
+    assert packing._retired
+    packing.release()
+    assert packing._retired == []

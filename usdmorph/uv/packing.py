@@ -17,6 +17,7 @@ no texel can see).
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass
 
@@ -188,6 +189,7 @@ RETIRE_AFTER_S = 0.5
 #: ... or this long, once two newer ones exist
 RETIRE_SETTLED_S = 0.05
 _retired: list = []  # (when made, atlas) not yet destroyed
+_retiring = threading.Lock()  # two morphs may pack at once (a TD's threads)
 
 
 def _retire(atlas=None) -> None:
@@ -201,13 +203,29 @@ def _retire(atlas=None) -> None:
     ``generate``). Destroyed half a second later, its workers are long asleep and the wake-up
     reaches them."""
     now = time.monotonic()
-    if atlas is not None:
-        _retired.append((now, atlas))
-    # the oldest go first; one behind the two newest goes after a short settling time too, so
-    # a packing of many quick runs keeps few schedulers (each with a thread per core) alive
-    while _retired and (now - _retired[0][0] >= RETIRE_AFTER_S
-                        or (len(_retired) > 2 and now - _retired[0][0] >= RETIRE_SETTLED_S)):
-        _retired.pop(0)
+    going = []
+    with _retiring:
+        if atlas is not None:
+            _retired.append((now, atlas))
+        # the oldest go first; one behind the two newest goes after a short settling time too, so
+        # a packing of many quick runs keeps few schedulers (each with a thread per core) alive
+        while _retired and (now - _retired[0][0] >= RETIRE_AFTER_S
+                            or (len(_retired) > 2 and now - _retired[0][0] >= RETIRE_SETTLED_S)):
+            going.append(_retired.pop(0))
+    del going  # destroyed here, outside the lock
+
+
+def release() -> None:
+    """Destroy every atlas kept (``_retire``), once the youngest has settled: the end of a run,
+    so a library caller gets back no xatlas worker threads."""
+    with _retiring:
+        kept = list(_retired)
+        _retired.clear()
+    if kept:
+        wait = RETIRE_AFTER_S - (time.monotonic() - kept[-1][0])
+        if wait > 0:
+            time.sleep(wait)
+    del kept
 
 
 def _run_xatlas(uv32, idx, mats, tpu: float, res: int, pad: int):
