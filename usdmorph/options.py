@@ -222,8 +222,10 @@ class ReadOptions:
 
     GROUP = "reading"
     source_prim: str | None = option(None, metavar="PATH", digest=True,
-                                     help="source mesh prim (default: the single Mesh under the defaultPrim)")
-    target_prim: str | None = option(None, metavar="PATH", digest=True, help="target mesh prim")
+                                     help="what to morph of the source: a Mesh, or any prim (every mesh below it a "
+                                     "render shows); default: every such mesh under the defaultPrim, else in the stage")
+    target_prim: str | None = option(None, metavar="PATH", digest=True,
+                                     help="what to morph onto of the target (as --source-prim)")
     time: float | None = option(None, digest=True,
                                 help="time code to read points at (default: the default value, else the first sample)")
     uv_primvar: str = option("st", metavar="NAME", digest=True, help="UV primvar name (default: st)")

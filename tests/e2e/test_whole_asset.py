@@ -244,3 +244,36 @@ def test_meshes_read_through_their_only_uv_set_are_said_in_one_line(tmp_path, ca
     said = [line for line in capsys.readouterr().err.splitlines() if "only UV set" in line]
     assert len(said) == 1 and "2 meshes" in said[0], said
     assert "</Asset/Body>" in said[0] and "</Asset/Wheel/geo>" in said[0] and "primvars:uvmap" in said[0]
+
+
+def test_a_mesh_wound_the_other_way_still_faces_out(tmp_path):
+    """The wheel authored leftHanded with its corners reversed (the same geometric facing): the
+    asset is one surface of the body's orientation, so the wheel's faces are turned, and each
+    output face's normal (under the output's orientation) faces as the source's did."""
+    source = write_asset(str(tmp_path / "in"))
+    layer = Sdf.Layer.FindOrOpen(source)
+    stage = Usd.Stage.Open(layer)
+    wheel = UsdGeom.Mesh(stage.GetPrimAtPath("/Asset/Wheel/geo"))
+    idx = np.asarray(wheel.GetFaceVertexIndicesAttr().Get()).reshape(-1, 4)
+    wheel.GetFaceVertexIndicesAttr().Set([int(v) for v in idx[:, [0, 3, 2, 1]].ravel()])
+    wheel.CreateOrientationAttr("leftHanded")  # its vertex UVs need no change with the corner order
+    layer.Save()
+    out = str(tmp_path / "out" / "morph.usdc")
+    assert main([source, source, "-o", out, "-q"]) == 0
+    result = Usd.Stage.Open(out)
+
+    def facing(mesh: UsdGeom.Mesh, points) -> np.ndarray:
+        q = np.asarray(mesh.GetFaceVertexIndicesAttr().Get()).reshape(-1, 4)
+        p = np.asarray(points, dtype=np.float64)[q]
+        n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        return n * (1.0 if mesh.GetOrientationAttr().Get() == "rightHanded" else -1.0)
+
+    got = UsdGeom.Mesh(result.GetPrimAtPath("/morph/Wheel/geo"))
+    assert got.GetOrientationAttr().Get() == "rightHanded"
+    want = facing(wheel, wheel.GetPointsAttr().Get())
+    have = facing(got, np.asarray(got.GetPointsAttr().Get(1.0)) - np.array([2.0, 0.0, 0.5]))
+    assert np.all(np.einsum("fd,fd->f", want, have) > 0)
+    # and the colours still land: the corners' UVs turned with them
+    colour = _image(result, out, "mtlx_source_image")
+    faces, st, _uv = _samples(result, source, "Body")
+    assert psnr(bilinear(colour, st)[:, :3], expected_colour("Body", faces, _uv)) >= 35.0
