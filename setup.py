@@ -17,7 +17,7 @@ from pybind11.setup_helpers import ParallelCompile, Pybind11Extension, build_ext
 from setuptools import setup
 
 SOURCES = ["module.cpp", "raster.cpp", "sampling.cpp", "gutter.cpp", "pixels.cpp", "seams.cpp", "path.cpp", "charts.cpp",
-           "triangles.cpp"]
+           "triangles.cpp", "closest.cpp"]
 
 
 class BuildKernels(build_ext):

@@ -265,6 +265,12 @@ class CorrespondenceOptions:
                                    help='pairs of points that must land on each other: {"landmarks": [{"name": "eye", '
                                    '"source": [x, y, z] or {"vertex": N}, "target": ...}]}, positions in each stage\'s '
                                    "world space; needed where the shapes differ (see the README)")
+    end_tolerance: float = option(0.002, metavar="F", digest=True, check=lambda v: 0.0 < v <= 0.1,
+                                  digest_if=lambda o: o.match.end_tolerance != 0.002,
+                                  problem="{flag} {value} must lie in (0, 0.1] (a share of the target's diagonal).",
+                                  help="how close the last frame must come to the target, as a share of its diagonal: "
+                                  "the end surface is pulled over the target until 99%% of the target's area lies this "
+                                  "close to it, and the log warns where it does not (default 0.002)")
     # whether a poor fit is written changes no byte of what is written: not hashed
     accept_poor_match: bool = option(False, cli="flag",
                                      help="write the morph even where the surface fit leaves more than 10%% of the "

@@ -312,17 +312,18 @@ def correspond(src: MeshData, tgt: MeshData, o: CorrespondenceOptions, timer) ->
         return Inputs(src, tgt, tris)
     from .correspond.match import pair_parts, surface_match_parts
 
-    paired = None if o.landmarks else pair_parts(src, tgt)
+    poor = "warn" if o.accept_poor_match else "refuse"
+    paired = None if o.landmarks else pair_parts(src, tgt, poor)
     pairs, whole = paired if paired else (None, None)
     what = f"with {o.landmarks}" if o.landmarks else (f"mesh by mesh ({len(pairs)} pairs)" if pairs else "automatically")
     with timer.step("correspond", f"fitting the source onto the target's surface {what}"):
-        poor = "warn" if o.accept_poor_match else "refuse"
         if pairs:
             wrapped, match = surface_match_parts(src, tgt, pairs, progress=lambda k: progress.note(f"fitting: {k}"),
-                                                 poor=poor, start=whole)
+                                                 poor=poor, start=whole, tolerance=o.end_tolerance)
         else:
             wrapped, match = surface_match(src, tgt, tris.corners, o.landmarks,
-                                           progress=lambda k: progress.note(f"fitting: step {k}"), poor=poor)
+                                           progress=lambda k: progress.note(f"fitting: step {k}"), poor=poor,
+                                           tolerance=o.end_tolerance)
     reporting.log_correspondence(match.figures)
     return Inputs(src, wrapped, tris, match)
 

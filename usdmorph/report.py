@@ -45,9 +45,16 @@ def log_correspondence(figures: dict) -> None:
     for lm in figures.get("landmarks", ()):
         if lm["residual"] > 0.005:
             log.warning("landmark %s lands %.2f%% of the diagonal from its target", lm["name"], 100 * lm["residual"])
-    if figures["inverted_share"] > 0.005:
-        log.warning("%.1f%% of the triangles are inside out at the end of the morph: add landmarks where the shapes "
-                    "differ", 100 * figures["inverted_share"])
+    tolerance = figures.get("end_tolerance")
+    if tolerance is not None and figures["target_to_end"]["p99"] > tolerance:
+        log.warning("the last frame is not the target everywhere: 1%% of the target's area lies farther than %.2f%% of "
+                    "its diagonal from the end surface (max %.2f%%; --end-tolerance %g asks for %.2f%%): a detail the "
+                    "source has too few vertices for, or a part it lacks", 100 * figures["target_to_end"]["p99"],
+                    100 * figures["target_to_end"]["max"], tolerance, 100 * tolerance)
+    if figures.get("inverted_area_share", figures["inverted_share"]) > 0.005:
+        log.warning("%.1f%% of the end surface's area faces against the target's surface under it (inside out at the "
+                    "end of the morph): add landmarks where the shapes differ",
+                    100 * figures.get("inverted_area_share", figures["inverted_share"]))
 
 
 def _log_one(figures: dict) -> None:

@@ -5,6 +5,7 @@ directly, none of usdmorph's readers) at 4000 surface points."""
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 
@@ -67,25 +68,31 @@ def test_the_ambulance_whole_onto_itself_keeps_every_mesh_and_every_material(tmp
     assert got["first_frame"]["psnr_db"] >= 35.0 and got["last_frame"]["psnr_db"] >= 35.0, got
 
 
-def test_the_ambulance_into_the_sedan_is_refused_as_too_loose_a_fit_and_nothing_is_written(tmp_path, capsys):
-    """What 0.7 does today: the meshes pair (body with body, wheel with wheel), but the van's box
-    does not fit the sedan's body closely enough; the refusal is one line, exit 65 (issue 26)."""
+def test_the_sedan_into_the_formula_car_is_refused_as_too_loose_a_fit_unless_accepted(tmp_path, capsys):
+    """The meshes pair (body with body, wheel with wheel), but the sedan's body does not fit the
+    racing car's closely enough (86 % covered in 0.8; at least 90 % must be); the refusal is one
+    line, exit 65, naming the worst pair."""
     out = tmp_path / "out" / "car.usdc"
-    code = main([_car("ambulance"), _car("sedan"), "-o", str(out), "-q"])
+    code = main([_car("sedan"), _car("formula"), "-o", str(out), "-q"])
     err = capsys.readouterr().err
     assert code == 65
     line = [x for x in err.splitlines() if x.startswith("usdmorph: error: ")]
-    assert len(line) == 1 and "mesh by mesh" in line[0] and "</ambulance>" in line[0], err
-    assert "--accept-poor-match" in line[0]
+    assert len(line) == 1 and "mesh by mesh" in line[0] and "</sedanAsset>" in line[0], err
+    assert "the worst pair" in line[0] and "--accept-poor-match" in line[0]
     assert not out.exists() and not (tmp_path / "out").exists()
+    # a user who knows writes it as it is, warned with the figure
+    assert main([_car("sedan"), _car("formula"), "-o", str(out), "--accept-poor-match"]) == 0
+    assert "written as it is (--accept-poor-match)" in capsys.readouterr().err and out.exists()
 
 
-def test_the_ambulance_into_the_sedan_accepted_as_it_is_looks_like_each_car_at_each_end(tmp_path, capsys):
-    """With --accept-poor-match the morph is written, with a warning giving the figure; the
-    colours meet issue 25's goals at both ends (the shape is what falls short)."""
+def test_the_ambulance_into_the_sedan_fits_without_help_and_looks_like_each_car_at_each_end(tmp_path, capsys):
+    """0.7 refused this pair (80.7 % of the sedan covered, mean 0.92 %); the dense bend of 0.8
+    covers 97 % with a mean of 0.3 % (issue 25's goals: at least 90 %, at most 0.5 %), and the
+    colours meet issue 25's goals at both ends."""
     out = str(tmp_path / "car.usdc")
-    assert main([_car("ambulance"), _car("sedan"), "-o", out, "--accept-poor-match"]) == 0
-    err = capsys.readouterr().err
-    assert "written as it is (--accept-poor-match)" in err
+    report = str(tmp_path / "car.json")
+    assert main([_car("ambulance"), _car("sedan"), "-o", out, "--report", report, "-q"]) == 0
+    figures = json.loads(open(report).read())["correspondence"]
+    assert figures["target_covered"] >= 0.9 and figures["target_to_fitted"]["mean"] <= 0.005, figures
     got = _fidelity(out)
     assert got["first_frame"]["psnr_db"] >= 35.0 and got["last_frame"]["psnr_db"] >= 30.0, got

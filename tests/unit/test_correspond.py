@@ -111,7 +111,9 @@ def test_a_poor_match_is_refused_with_the_figures_and_the_hint():
         _match(source, (None, points, tris, np.vstack([target[3], target[3]])))
     text = exc.value.message
     assert "source.usda" in text and "</World/Mesh>" in text and "target.usda" in text and "--landmarks" in text
-    assert "of the target's area" in text and "--accept-poor-match" in text
+    # the dense bend reaches the second part only by tearing the source across the gap: the end
+    # surface bridges it, far from the target (0.7's fit left 57 % of the target uncovered)
+    assert "of the end surface's area" in text and "across a gap" in text and "--accept-poor-match" in text
 
 
 @pytest.mark.parametrize("content, needles", [

@@ -58,7 +58,8 @@ def test_the_digest_fields_are_the_result_shaping_options():
     assert "threads" not in fields and "report" not in fields and "source_texture" not in fields
     assert fields["frames"] == [1.0, 48.0]
     assert set(fields) == {o.name for o in options.MORPH_OPTIONS if o.spec.digest} - {
-        "interpolation", "path_tolerance", "encoding", "correspondence", "variant", "source_variant", "target_variant"}
+        "interpolation", "path_tolerance", "encoding", "correspondence", "variant", "source_variant", "target_variant",
+        "end_tolerance"}
     # the path's options shape the result only off the linear path: hashed only there
     arap = MorphOptions.from_flat({"interpolation": "arap"}).digest_fields()
     assert arap["interpolation"] == "arap" and arap["path_tolerance"] == 1e-4
@@ -72,16 +73,20 @@ def test_the_job_digest_is_pinned(samples):
     from usdmorph.write.digest import job_digest
 
     files = [os.path.join(samples, "box_to_sphere", n) for n in ("box.usda", "box.png", "sphere.usda", "sphere.exr")]
-    assert __version__ == "0.7.0"
+    assert __version__ == "0.8.0"
     assert job_digest(files, MorphOptions()) == PINNED_DIGEST
     assert job_digest(files, MorphOptions.from_flat({"threads": 2, "report": "x.json"})) == PINNED_DIGEST
     assert job_digest(files, MorphOptions.from_flat({"uv_blend": 0.25})) != PINNED_DIGEST
+    # --end-tolerance is hashed only when it is not its default (0.7's outputs had none)
+    assert job_digest(files, MorphOptions.from_flat({"end_tolerance": 0.002})) == PINNED_DIGEST
+    assert job_digest(files, MorphOptions.from_flat({"end_tolerance": 0.004})) != PINNED_DIGEST
 
 
-#: ``job_digest`` of the four files of the box sample at default options, usdmorph 0.7.0 (0.4.0's
-#: was ffbf9f30..., 0.5.0's cc076702..., 0.6.0's d434e24f...; only the version in the hash
-#: changed: the options' canonical form is as then, and the variant options are hashed only when given)
-PINNED_DIGEST = "a3225b9d23d126dfccebe80e04f2c3935374175dfc82dc16fcbc37e715385bce"
+#: ``job_digest`` of the four files of the box sample at default options, usdmorph 0.8.0 (0.4.0's
+#: was ffbf9f30..., 0.5.0's cc076702..., 0.6.0's d434e24f..., 0.7.0's a3225b9d...; only the
+#: version in the hash changed: the options' canonical form is as then, and the variant options
+#: and --end-tolerance are hashed only when given)
+PINNED_DIGEST = "44ebafaff4be3a1defaf3d4e456e3aaadcd9546846aea063c0dea7d2bfb4dc01"
 
 
 def test_threads_below_zero_is_a_usage_error(samples, tmp_path, capsys):

@@ -23,8 +23,17 @@ REFINE_SAMPLES = 2000
 #: refinement steps of a whole asset's part from the wholes' alignment (its start is near: on the
 #: car kit 12 steps end where 30 do, 6 fall short)
 PART_REFINE_STEPS = 12
+#: the refinement's damping, a share of the mean squared column of its system
+DAMPING = 1e-3
 #: a candidate within this share of the best residual is as good: the unturned one is kept then
 TIE_SHARE = 0.05
+#: a rival turn within this share of the best residual, which puts the source farther than
+#: ``SELF_APART`` (share of its diagonal, mean) from itself, makes the alignment a guess: on
+#: Spot -> Blub the cow facing the fish's tail is 3.4 % worse and 2.7 % apart; a chess piece's
+#: turns about its axis are 0.3 % worse and 0.1 % apart; Utah -> Fancy teapot's spout onto the
+#: handle is 9 % worse
+AMBIGUOUS = 0.05
+SELF_APART = 0.01
 
 
 @dataclass(frozen=True)
@@ -37,6 +46,7 @@ class Similarity:
     method: str = "none"
     residual: float = 0.0  # mean symmetric closest-point distance after it, share of the target's diagonal
     candidates: int = 1
+    rivals: tuple = ()  # (rotation, residual) of the other candidates after their first steps (automatic)
 
     def apply(self, points: np.ndarray) -> np.ndarray:
         return self.scale * np.asarray(points) @ self.rotation.T + self.offset
@@ -115,7 +125,10 @@ def _refine(start: Similarity, source: Surface, target: Surface, s_pts: np.ndarr
         # (p + w x p + sigma p + tau - q) . n = 0 for (w, sigma, tau)
         a = np.concatenate([np.cross(p, n), (p * n).sum(axis=1, keepdims=True), n], axis=1)
         b = ((q - p) * n).sum(axis=1)
-        step, *_ = np.linalg.lstsq(a, b, rcond=None)
+        # damped (Levenberg-Marquardt): a turn the surfaces do not constrain (a chess piece about
+        # its axis, a ball) stays where it is instead of drifting with the closest points' noise
+        damp = DAMPING * float((a * a).sum()) / a.shape[1]
+        step = np.linalg.solve(a.T @ a + damp * np.eye(a.shape[1]), a.T @ b)
         turn, grow = _rotation(step[:3]), float(np.clip(1.0 + step[3], 0.5, 2.0))  # a step never flips
         # x -> grow * turn (moved(x) - centre) + centre + tau
         r = turn @ r
@@ -143,12 +156,38 @@ def automatic(source: Surface, target: Surface) -> Similarity:
     # a few steps for every candidate, then the two best to the end
     found = [_refine(Similarity(r, scale, ct - scale * (r @ cs), "automatic"), source, target, s_pts, t_pts,
                      COARSE_STEPS) for r in rotations]
+    coarse = list(found)
     order = sorted(range(len(found)), key=lambda k: found[k].residual)[:2]
     found = {k: _refine(found[k], source, target, s_pts, t_pts) for k in sorted(set(order) | {0})}
     best = min(found.values(), key=lambda f: f.residual)
     if found[0].residual <= best.residual * (1.0 + TIE_SHARE):  # as good unturned: keep the inputs' own pose
         best = found[0]
-    return Similarity(best.rotation, best.scale, best.offset, "automatic", best.residual, len(rotations))
+    coarse = [f for k, f in enumerate(coarse) if k not in found] + [f for f in found.values() if f is not best]
+    rivals = tuple((f.rotation, f.residual) for f in coarse if f is not best)
+    return Similarity(best.rotation, best.scale, best.offset, "automatic", best.residual, len(rotations), rivals)
+
+
+def ambiguity(sim: Similarity, source: Surface) -> tuple[float, float, float] | None:
+    """A rival rotation the surfaces cannot tell from the chosen one: its residual within
+    ``AMBIGUOUS`` of the best, though it puts the source materially elsewhere (the source turned
+    by the difference lies farther than ``SELF_APART`` of its diagonal from itself, mean): a cow
+    facing a fish's tail fits about as well as facing its head. (the rival's residual, the turn
+    between them in degrees, the source's distance from itself under that turn), or None. A
+    turn the source is symmetric under (a chess piece about its axis) is no rival."""
+    if not sim.rivals:
+        return None
+    pts = _draw(source, REFINE_SAMPLES, 1)
+    centre = source.centroid()
+    worst = None
+    for rotation, residual in sim.rivals:
+        if residual > sim.residual * (1.0 + AMBIGUOUS):
+            continue
+        turn = sim.rotation.T @ rotation  # the rival as a turn of the source
+        apart = float(source.closest((pts - centre) @ turn.T + centre).distance.mean() / max(source.diagonal, TINY))
+        if apart > SELF_APART and (worst is None or apart > worst[2]):
+            angle = float(np.degrees(np.arccos(np.clip((np.trace(turn) - 1.0) / 2.0, -1.0, 1.0))))
+            worst = (residual, angle, apart)
+    return worst
 
 
 def from_start(start: Similarity, source: Surface, target: Surface, steps: int = PART_REFINE_STEPS) -> Similarity:

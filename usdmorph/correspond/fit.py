@@ -28,7 +28,7 @@ from .surface import Surface
 #: proxy nodes the fit solves for (a source with fewer vertices uses each)
 PROXY_NODES = 2500
 #: stiffness weights from stiff to soft (the coordinates are scaled to a unit diagonal)
-STIFFNESS = (50.0, 20.0, 8.0, 3.0, 1.5, 0.8, 0.4, 0.2)
+STIFFNESS = (50.0, 20.0, 8.0, 3.0)
 #: solves at most per stiffness, and the change (share of the diagonal) that ends them early
 STEPS = 4
 CONVERGED = 5e-4

@@ -24,7 +24,7 @@ from ..mesh import check_same_topology, convert_frame, triangulate
 from ..model import MeshData, UVSet
 from ..tolerances import TINY
 from ..triangles import islands, weld
-from . import align
+from . import align, reach
 from .landmarks import Placed, place, read_landmarks
 from .surface import Surface
 
@@ -36,6 +36,13 @@ POOR_AREA = 0.10
 POOR_DISTANCE = 0.02
 #: a landmark's residual at the end may be at most this share of the target's diagonal
 LANDMARK_RESIDUAL = 0.005
+#: an end triangle is inverted when every target triangle within this share of the diagonal of
+#: the target's point under it faces the other way
+INVERTED_NEAR = 0.002
+#: how close the end surface should come to the target (share of its diagonal, p99 of its area)
+END_TOLERANCE = 0.002
+#: the dense stage after the proxy's fit (issue 26)
+DENSE = True
 #: target samples for the distances from the target to the fitted surface
 QUALITY_SAMPLES = 20000
 
@@ -121,18 +128,24 @@ def measure(end: np.ndarray, fitted: np.ndarray, tris: np.ndarray, target: Surfa
     to_fitted = fitted_surf.closest(samples).distance
     to_end = end_surf.closest(samples).distance
     covered = float(w @ (to_fitted <= POOR_DISTANCE * diag))
-    # a triangle is inverted when the projection onto the target turns it over: its normal at the
-    # end faces against its normal on the fitted surface (a smooth bend of the source, which
-    # keeps the source's own orientation, whichever way the target's faces are wound)
-    inverted = np.einsum("td,td->t", end_surf.normals, fitted_surf.normals) < 0
-    inverted &= (end_surf.areas > 0) & (fitted_surf.areas > 0)
+    # and the other way: the end surface's area near the target (a source torn across a gap
+    # between two of the target's parts bridges it with triangles far from any)
+    e_samples, e_w = end_surf.samples(QUALITY_SAMPLES, seed=6)
+    from_end = target.closest(e_samples).distance
+    on_target = float(e_w @ (from_end <= POOR_DISTANCE * diag))
+    # a triangle is inverted when it faces against the target's surface under it (every target
+    # triangle near it faces the other way), the target's winding as a whole reconciled first
+    inverted = reach.against_target(end_surf, target, INVERTED_NEAR)
     return {
         "fitted_to_target": _distances(projected, ones, diag),  # each fitted vertex's distance to its projection
         "target_to_fitted": _distances(to_fitted, w, diag),
         "target_to_end": _distances(to_end, w, diag),
         "target_covered": covered,
+        "end_to_target": _distances(from_end, e_w, diag),
+        "end_on_target": on_target,
         "inverted_triangles": int(inverted.sum()),
         "inverted_share": float(inverted.mean()) if len(inverted) else 0.0,
+        "inverted_area_share": float(end_surf.areas @ inverted / max(end_surf.area, TINY)),
     }
 
 
@@ -147,7 +160,8 @@ def _wrapped(src: MeshData, tgt: MeshData, end: np.ndarray, hit_tri, hit_bary, t
 
 
 def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks: str | None,
-                  progress=None, poor: str = "refuse", start=None) -> tuple[MeshData, Match]:
+                  progress=None, poor: str = "refuse", start=None, tolerance: float = END_TOLERANCE
+                  ) -> tuple[MeshData, Match]:
     """The surface correspondence of ``src`` onto ``tgt`` (both in the source's frame):
     (the wrapped target, the match). A poor match (``_judge``) raises ``InputError`` (``poor``
     "refuse"), is logged ("warn": ``--accept-poor-match``) or passes ("ignore": a part of a whole
@@ -169,23 +183,38 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
         aligned = thin_plate(aligned, at, placed.target_point)
         lm = (placed.source_tri, placed.source_bary, placed.target_point)
     fitted, solve = nonrigid(s_surf, aligned, t_surf, lm, progress=progress)
+    fixed = None
+    if placed is not None:
+        fixed = np.zeros(len(src.points), bool)
+        fixed[vtris[placed.source_tri].ravel()] = True
+    if DENSE:
+        fitted, dense = reach.arap_fit(fitted, vtris, t_surf, fixed=fixed, rest=sim.apply(src.points))
+        solve.update(dense)
     hit = t_surf.closest(fitted)
     end = hit.point
+    if DENSE:
+        end, pulled = reach.pull(end, vtris, t_surf, fixed=fixed, tolerance=tolerance)
+        solve.update(pulled)
+        hit = t_surf.closest(end)
+        end = hit.point
     if placed is not None:
         end = _meet_landmarks(end, vtris, placed)
     target_st = tgt.uv.corners()[t_tri]
     figures = measure(end, fitted, vtris, t_surf, hit.distance)
-    figures = {"method": "surface", "alignment": sim.figures(), **solve, **figures}
+    figures = {"method": "surface", "alignment": sim.figures(), **solve, **figures, "end_tolerance": tolerance}
     if placed is not None:
         residual = np.linalg.norm(Surface(end, vtris).at(placed.source_tri, placed.source_bary) - placed.target_point,
                                   axis=1) / max(t_surf.diagonal, TINY)
         figures["landmarks"] = [{"name": n, "residual": float(r), "snapped": [float(v) for v in s]}
                                 for n, r, s in zip(placed.names, residual, placed.snapped / max(t_surf.diagonal, TINY))]
-    if poor != "ignore" and 1.0 - figures["target_covered"] > POOR_AREA:
+    if poor != "ignore" and (1.0 - figures["target_covered"] > POOR_AREA or 1.0 - figures["end_on_target"] > POOR_AREA):
         hint = ("give landmarks (--landmarks FILE.json) on the feature parts" if placed is None
                 else "add landmarks where the shapes differ most")
         _judge(f"{_where(src)} does not match {_where(tgt)} well enough", figures,
                f"alignment residual {sim.residual:.2%}", hint, poor)
+    ambiguous = judge_alignment(sim, s_surf, src, tgt, poor)  # a close fit, but was it turned the right way?
+    if ambiguous:
+        figures["alignment"]["ambiguous"] = ambiguous
     labels = islands(weld(tgt.uv, tgt.face_indices).corner_index[t_tri])[1]  # charts of a map written per corner
     corner_island = labels[hit.tri][vtris]
     straddles = ~((corner_island[:, 0] == corner_island[:, 1]) & (corner_island[:, 1] == corner_island[:, 2]))
@@ -201,15 +230,42 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
 def _judge(what: str, figures: dict, detail: str, hint: str, poor: str) -> None:
     """A poor match's one line: raised as an ``InputError`` (``poor`` "refuse"), or logged as a
     warning when the user accepts it ("warn")."""
-    figure = (f"{1.0 - figures['target_covered']:.0%} of the target's area lies farther than {POOR_DISTANCE:.0%} of "
-              f"its diagonal from the fitted source (at most {POOR_AREA:.0%} may); mean distance "
-              f"{figures['target_to_fitted']['mean']:.2%}; {detail}")
+    if 1.0 - figures["target_covered"] > POOR_AREA:
+        figure = (f"{1.0 - figures['target_covered']:.0%} of the target's area lies farther than {POOR_DISTANCE:.0%} of "
+                  f"its diagonal from the fitted source (at most {POOR_AREA:.0%} may); mean distance "
+                  f"{figures['target_to_fitted']['mean']:.2%}; {detail}")
+    else:
+        figure = (f"{1.0 - figures['end_on_target']:.0%} of the end surface's area lies farther than "
+                  f"{POOR_DISTANCE:.0%} of the target's diagonal from the target (at most {POOR_AREA:.0%} may): the source "
+                  f"is stretched across a gap the target does not bridge; {detail}")
+    _poor(what, figure, hint, poor)
+
+
+def _poor(what: str, figure: str, hint: str, poor: str) -> None:
     if poor == "warn":
         log.warning("%s: %s; written as it is (--accept-poor-match)", what, figure)
         return
     raise InputError(f"{what}: {figure}; {hint}, or pass --accept-poor-match to write it as it is.")
 
 
+def judge_alignment(sim: align.Similarity, s_surf: Surface, src: MeshData, tgt: MeshData, poor: str) -> dict | None:
+    """An automatic alignment that is a guess (``align.ambiguity``) is a poor match: refused
+    (or warned about) with its figures. Returns the figures for the report, or None."""
+    if poor == "ignore" or sim.method != "automatic":
+        return None
+    rival = align.ambiguity(sim, s_surf)
+    if rival is None:
+        return None
+    residual, angle, apart = rival
+    figures = {"rival_turn_degrees": round(angle, 1), "rival_residual": residual, "residual": sim.residual,
+               "source_apart": apart}
+    _poor(f"{_where(src)} cannot be turned onto {_where(tgt)} with any certainty",
+          f"turned a further {angle:.0f} degrees it fits {residual / max(sim.residual, TINY) - 1.0:.1%} worse only "
+          f"(a rival within {align.AMBIGUOUS:.0%} is a guess), and that turn moves the source {apart:.1%} of its "
+          "diagonal from where the chosen one puts it",
+          "give landmarks (--landmarks FILE.json) on parts both share (a nose, a tail), which also fix its facing",
+          poor)
+    return figures
 def part_of(mesh: MeshData, part) -> MeshData:
     """One part of a whole asset's side as a mesh of its own (its points, faces, and the side's
     UV values at its corners, so its UVs stay the side's atlas)."""
@@ -221,7 +277,7 @@ def part_of(mesh: MeshData, part) -> MeshData:
                                uv=uv, parts=(), looks=(), subsets=part.subsets)
 
 
-def pair_parts(src: MeshData, tgt: MeshData) -> tuple[list[tuple[int, int]], align.Similarity] | None:
+def pair_parts(src: MeshData, tgt: MeshData, poor: str = "refuse") -> tuple[list[tuple[int, int]], align.Similarity] | None:
     """Which target mesh each source mesh goes onto, when both sides are whole assets of as
     many meshes: after the similarity that aligns the wholes, the assignment of least total cost
     (centroid distance as a share of the target's diagonal, plus the log of the area ratio), so
@@ -235,6 +291,7 @@ def pair_parts(src: MeshData, tgt: MeshData) -> tuple[list[tuple[int, int]], ali
     s_surf = Surface(src.points, src.face_indices[s_tri])
     t_surf = Surface(tgt.points, tgt.face_indices[t_tri])
     sim = align.automatic(s_surf, t_surf)
+    judge_alignment(sim, s_surf, src, tgt, poor)
     aligned = sim.apply(src.points)
 
     def centroids(mesh, points, tris):
@@ -256,7 +313,7 @@ def pair_parts(src: MeshData, tgt: MeshData) -> tuple[list[tuple[int, int]], ali
 
 
 def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None, poor: str = "refuse",
-                        start=None) -> tuple[MeshData, Match]:
+                        start=None, tolerance: float = END_TOLERANCE) -> tuple[MeshData, Match]:
     """``surface_match`` mesh by mesh (``pair_parts``), the results joined: one surface, one
     match, measured on the whole. A pair that matches poorly is refused by name."""
     started = time.perf_counter()
@@ -266,7 +323,7 @@ def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None, poor
         log.info("fitting %s onto %s", src.parts[i].name, tgt.parts[j].name)
         wrapped, match = surface_match(s_part, t_part, triangulate(s_part.face_counts).corners, None,
                                        progress=(lambda step, k=k: progress(f"{k + 1}/{len(pairs)}, {step}"))
-                                       if progress else None, poor="ignore", start=start)
+                                       if progress else None, poor="ignore", start=start, tolerance=tolerance)
         ends.append(match.end)
         fitted.append(match.fitted)
         corner_st.append(wrapped.uv.values[wrapped.uv.corner_index])
@@ -279,12 +336,14 @@ def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None, poor
     t_surf = Surface(tgt.points, tgt.face_indices[t_tri])
     vtris = src.face_indices[triangulate(src.face_counts).corners]
     figures = measure(end, bent, vtris, t_surf, np.linalg.norm(bent - end, axis=1))
-    if poor != "ignore" and 1.0 - figures["target_covered"] > POOR_AREA:  # judged on the whole, as one mesh is
+    if poor != "ignore" and (1.0 - figures["target_covered"] > POOR_AREA
+                             or 1.0 - figures["end_on_target"] > POOR_AREA):  # judged on the whole, as one mesh is
         worst = min(fits, key=lambda f: f["target_covered"])
         _judge(f"{_where(src)} does not match {_where(tgt)} well enough, mesh by mesh", figures,
                f"the worst pair, {worst['source']} onto {worst['target']}, covers {worst['target_covered']:.0%} of its "
                "target mesh", "give landmarks (--landmarks FILE.json) on the feature parts", poor)
     figures = {"method": "surface", "alignment": {"method": "automatic, mesh by mesh"}, "by_mesh": fits, **figures,
+               "end_tolerance": tolerance,
                "straddling_triangles": int(np.concatenate(straddles).sum()), "shared_map_from": "source",
                "time_s": round(time.perf_counter() - started, 3)}
     st = np.concatenate(corner_st)

@@ -1,6 +1,6 @@
 """A triangle mesh to query: closest points with their triangle and barycentrics, areas,
-normals, and area-weighted samples. libigl's AABB tree (its MPL-2.0 core only: never
-``igl.copyleft`` or ``igl.triangle``) answers the closest-point queries."""
+normals, and area-weighted samples. The closest-point queries walk a bounding-volume hierarchy
+in the kernel room (``_kernels/closest.py``)."""
 
 from __future__ import annotations
 
@@ -73,18 +73,28 @@ class Surface:
         on_edge = hit.bary[np.arange(len(low)), low] < 1e-9
         return on_edge & rim[hit.tri, low]
 
-    def closest(self, queries: np.ndarray) -> Hit:
-        """The closest point of the surface to each query."""
-        q = np.ascontiguousarray(queries, dtype=np.float64).reshape(-1, 3)
-        if self._tree is None:
-            import igl  # loaded only by a surface correspondence (0.4 s)
+    def closest(self, queries: np.ndarray, normals: np.ndarray | None = None, min_dot: float = 0.0) -> Hit:
+        """The closest point of the surface to each query; with ``normals`` (q, 3), the closest
+        on a triangle whose normal's dot product with the query's exceeds ``min_dot`` (where no
+        triangle does: the closest of all)."""
+        from .._kernels import closest as kernel
 
-            self._tree = igl.AABB()
-            self._tree.init(self.points, self.tris)
-        if len(q) == 0:
-            return Hit(np.zeros(0), np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
-        d2, tri, point = self._tree.squared_distance(self.points, self.tris, q)
-        return Hit(np.sqrt(np.maximum(d2, 0.0)), tri.astype(np.int64), self.barycentrics(tri, point), point)
+        q = np.ascontiguousarray(queries, dtype=np.float64).reshape(-1, 3)
+        if len(q) == 0 or len(self.tris) == 0:
+            return Hit(np.full(len(q), np.inf), np.zeros(len(q), np.int64), np.tile([1.0, 0.0, 0.0], (len(q), 1)),
+                       q.copy())
+        if self._tree is None:
+            self._corners = np.ascontiguousarray(self.points[self.tris])
+            self._tree = kernel.build(self._corners)
+        if normals is None:
+            d2, tri, bary = kernel.query(self._corners, self._tree, q)
+        else:
+            d2, tri, bary = kernel.query(self._corners, self._tree, q, normals, self.normals, min_dot)
+            none = tri < 0
+            if none.any():
+                d2[none], tri[none], bary[none] = kernel.query(self._corners, self._tree, q[none])
+        point = np.einsum("qk,qkd->qd", bary, self._corners[tri])
+        return Hit(np.sqrt(np.maximum(d2, 0.0)), tri, bary, point)
 
     def barycentrics(self, tri: np.ndarray, point: np.ndarray) -> np.ndarray:
         """(q, 3) barycentrics of points on triangles ``tri`` (clamped, summing to 1; a

@@ -67,4 +67,12 @@ void degenerate(const View<double, 3>& t, double k_area, double k_noise, const V
 std::int64_t weld(const View<std::int64_t, 1>& points, const View<double, 2>& st, const View<double, 2>& values,
                   const View<std::int64_t, 1>& corner_index);
 
+// closest.cpp
+std::int64_t build_tree(const View<double, 3>& tri, std::int64_t leaf, const View<double, 2>& lo, const View<double, 2>& hi,
+                        const View<std::int64_t, 2>& child, const View<std::int64_t, 1>& order);
+bool closest_points(const Parallel& par, const View<double, 3>& tri, const View<double, 2>& lo, const View<double, 2>& hi,
+                    const View<std::int64_t, 2>& child, const View<std::int64_t, 1>& order, const View<double, 2>& queries,
+                    const View<double, 2>& query_normals, const View<double, 2>& tri_normals, bool filtered, double min_dot,
+                    const View<double, 1>& dist2, const View<std::int64_t, 1>& out_tri, const View<double, 2>& bary);
+
 }  // namespace usdmorph

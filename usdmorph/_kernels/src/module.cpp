@@ -262,4 +262,32 @@ PYBIND11_MODULE(_native, m) {
         auto d = out<std::int64_t, 1>(corner_index, "corner_index");
         return released_serial([&] { return weld(a, b, c, d); });
     });
+
+    m.def("build_tree", [](py::array tri, std::int64_t leaf, py::array lo, py::array hi, py::array child, py::array order) {
+        auto a = in<double, 3>(tri, "tri");
+        auto b = out<double, 2>(lo, "lo");
+        auto c = out<double, 2>(hi, "hi");
+        auto d = out<std::int64_t, 2>(child, "child");
+        auto e = out<std::int64_t, 1>(order, "order");
+        return released_serial([&] { return build_tree(a, leaf, b, c, d, e); });
+    });
+
+    m.def("closest_points", [](int threads, py::array tri, py::array lo, py::array hi, py::array child, py::array order,
+                               py::array queries, py::array query_normals, py::array tri_normals, bool filtered, double min_dot,
+                               py::array dist2, py::array out_tri, py::array bary) {
+        auto a = in<double, 3>(tri, "tri");
+        auto b = in<double, 2>(lo, "lo");
+        auto c = in<double, 2>(hi, "hi");
+        auto d = in<std::int64_t, 2>(child, "child");
+        auto e = in<std::int64_t, 1>(order, "order");
+        auto f = in<double, 2>(queries, "queries");
+        auto g = in<double, 2>(query_normals, "query_normals");
+        auto h = in<double, 2>(tri_normals, "tri_normals");
+        auto o1 = out<double, 1>(dist2, "dist2");
+        auto o2 = out<std::int64_t, 1>(out_tri, "tri");
+        auto o3 = out<double, 2>(bary, "bary");
+        released(threads, [&](const Parallel& par) {
+            return closest_points(par, a, b, c, d, e, f, g, h, filtered, min_dot, o1, o2, o3);
+        });
+    });
 }

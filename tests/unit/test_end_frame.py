@@ -1,0 +1,132 @@
+"""The last frame is the target (issue 26), against exact answers: analytic targets with a detail
+the source lacks (a thin spike, a thin flange), whose surfaces are known by construction, and an
+alignment the surfaces cannot decide. Each test also runs 0.7's fit (the proxy annealed to its
+softest, then each vertex projected, ``match.DENSE`` off) to show that what it asserts is what
+the dense stage brings: 0.7 fails the same bound."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.helpers.pairs import cube_uvs, icosphere, latlong
+from tests.unit.test_correspond import _mesh
+from usdmorph.correspond import fit, match, reach
+from usdmorph.correspond.surface import Surface
+from usdmorph.errors import InputError
+from usdmorph.mesh import triangulate
+
+STIFFNESS_0_7 = (50.0, 20.0, 8.0, 3.0, 1.5, 0.8, 0.4, 0.2)
+
+
+def _sphere_source(rings: int = 24):
+    unit, tris, st = latlong(rings, 2 * rings)
+    return _mesh(unit, tris, st, layer="source.usda"), tris
+
+
+def _target(points, unit, tris):
+    return _mesh(points, tris, cube_uvs(unit, tris), name="/World/Target", layer="target.usda")
+
+
+def _run(src, tgt, dense: bool, monkeypatch, **kw):
+    with monkeypatch.context() as m:
+        if not dense:
+            m.setattr(match, "DENSE", False)
+            m.setattr(fit, "STIFFNESS", STIFFNESS_0_7)
+        return match.surface_match(src, tgt, triangulate(src.face_counts).corners, None, **kw)
+
+
+def _target_to_end(end: Surface, target: Surface) -> np.ndarray:
+    pts, _w = target.samples(20000, seed=1)
+    return end.closest(pts).distance / target.diagonal
+
+
+def spiked(unit: np.ndarray, height: float = 0.6, width: float = 0.3) -> np.ndarray:
+    """The unit sphere with a cone of ``height`` rising along +x, ``width`` radians wide."""
+    angle = np.arccos(np.clip(unit[:, 0], -1.0, 1.0))
+    return unit * (1.0 + height * np.maximum(0.0, 1.0 - angle / width))[:, None]
+
+
+def test_a_thin_spike_the_source_lacks_is_reached_and_the_source_is_not_changed(monkeypatch):
+    src, tris = _sphere_source()
+    unit, t_tris = icosphere(4)
+    target = Surface(spiked(unit), t_tris)
+    tgt = _target(target.points, unit, t_tris)
+    tip = np.array([[1.6, 0.0, 0.0]])
+    wrapped, m = _run(src, tgt, True, monkeypatch)
+    end = Surface(m.end, tris)
+    d = _target_to_end(end, target)
+    assert end.closest(tip).distance[0] / target.diagonal <= 0.002  # the tip itself has an end vertex on it
+    assert np.percentile(d, 99) <= 0.006 and d.max() <= 0.012, (np.percentile(d, 99), d.max())
+    assert not reach.against_target(end, target).any()
+    assert np.array_equal(src.points, _sphere_source()[0].points)  # the source (the first frame) untouched
+    assert np.array_equal(wrapped.face_indices, src.face_indices) and len(wrapped.points) == len(src.points)
+    # 0.7's fit rounds the spike off: its tip is 14 % of the diagonal from the end surface
+    _w, old = _run(src, tgt, False, monkeypatch)
+    old_end = Surface(old.end, tris)
+    assert old_end.closest(tip).distance[0] / target.diagonal > 0.1
+    assert _target_to_end(old_end, target).max() > 0.1
+
+
+def test_a_thin_flange_is_covered_and_no_end_triangle_faces_against_it(monkeypatch):
+    # a flange 0.3 high and about 0.1 thick around the equator: projecting a fit that stops short
+    # of it folds the triangles around its rim
+    src, tris = _sphere_source()
+    unit, t_tris = icosphere(5)
+    target = Surface(unit * (1.0 + 0.3 * np.exp(-(unit[:, 2] / 0.06) ** 2))[:, None], t_tris)
+    tgt = _target(target.points, unit, t_tris)
+    _w, m = _run(src, tgt, True, monkeypatch)
+    end = Surface(m.end, tris)
+    d = _target_to_end(end, target)
+    against = reach.against_target(end, target)
+    assert end.areas @ against / end.area <= 0.001
+    assert np.percentile(d, 99) <= 0.005 and d.max() <= 0.012, (np.percentile(d, 99), d.max())
+    assert m.figures["inverted_area_share"] <= 0.001 and m.figures["target_covered"] >= 0.99
+    _w, old = _run(src, tgt, False, monkeypatch, poor="warn")
+    old_end = Surface(old.end, tris)
+    assert old_end.areas @ reach.against_target(old_end, target) / old_end.area > 0.01  # 0.7: 3 % faces against
+    assert np.percentile(_target_to_end(old_end, target), 99) > 0.02
+
+
+def test_against_target_forgives_a_thin_wall_but_not_a_face_turned_over():
+    # two parallel sheets 0.1 % of the diagonal apart, facing away from each other: a triangle on
+    # the upper sheet faces its way; the same triangle turned over faces against both
+    unit, t_tris = icosphere(3)
+    target = Surface(unit, t_tris)
+    inner = Surface(unit * 0.999, t_tris[:, ::-1])  # the wall's inside, wound inwards
+    both = Surface(np.vstack([target.points, inner.points]), np.vstack([t_tris, inner.tris + len(unit)]))
+    assert not reach.against_target(target, both, flip=False).any()
+    turned = Surface(unit, t_tris[:, ::-1])
+    assert reach.against_target(turned, target, flip=False).all()
+    assert reach.wound_against(turned, target) and not reach.against_target(turned, target).any()  # reconciled
+
+
+def knobbed(unit: np.ndarray, ends=(1.0,)) -> np.ndarray:
+    """An ellipsoid 2 x 1 x 0.8 with a knob at each of ``ends`` (+1: the +x end, -1: the -x)."""
+    bump = sum(np.exp(-np.sum((unit - np.array([e, 0.0, 0.0])) ** 2, axis=1) / 0.15) for e in ends)
+    return unit * np.array([2.0, 1.0, 0.8]) * (1.0 + 0.5 * bump)[:, None]
+
+
+def test_an_alignment_the_surfaces_cannot_decide_is_refused_with_the_figures(monkeypatch):
+    # a one-knobbed club onto a two-knobbed one: its knob fits either end as well (a rival 2 %
+    # better), and the two turns put it 1.6 % of its diagonal apart; nothing says which is meant
+    unit, tris = icosphere(3)
+    t_unit, t_tris = icosphere(4)
+    src = _mesh(knobbed(unit), tris, cube_uvs(unit, tris), layer="source.usda")
+    tgt = _target(knobbed(t_unit, (1.0, -1.0)) * 1.3, t_unit, t_tris)
+    with pytest.raises(InputError) as exc:
+        _run(src, tgt, True, monkeypatch)
+    text = exc.value.message
+    assert "source.usda" in text and "target.usda" in text and "</World/Mesh>" in text
+    assert "with any certainty" in text and "degrees" in text and "--landmarks" in text and "--accept-poor-match" in text
+    _w, m = _run(src, tgt, True, monkeypatch, poor="warn")  # accepted: the figures are in the report
+    amb = m.figures["alignment"]["ambiguous"]
+    assert amb["rival_turn_degrees"] > 90 and amb["source_apart"] > 0.01
+    # onto a turned, scaled one-knobbed club there is one answer (the rival fits 46 times worse)
+    turned = knobbed(t_unit) @ np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]).T * 1.5
+    _w, m = _run(src, _target(turned, t_unit, t_tris), True, monkeypatch)
+    assert "ambiguous" not in m.figures["alignment"]
+    # and a turn the source is symmetric under is no rival: the club about its long axis
+    plain = _mesh(unit * np.array([2.0, 1.0, 1.0]), tris, cube_uvs(unit, tris), layer="source.usda")
+    _w, m = _run(plain, _target(t_unit * np.array([2.6, 1.3, 1.3]), t_unit, t_tris), True, monkeypatch)
+    assert "ambiguous" not in m.figures["alignment"]
