@@ -265,6 +265,11 @@ class CorrespondenceOptions:
                                    help='pairs of points that must land on each other: {"landmarks": [{"name": "eye", '
                                    '"source": [x, y, z] or {"vertex": N}, "target": ...}]}, positions in each stage\'s '
                                    "world space; needed where the shapes differ (see the README)")
+    regions: str = option("auto", metavar="auto|off|FILE.json", digest=True,
+                          digest_if=lambda o: o.match.regions != "auto",
+                          help="parts as regions: where both meshes have GeomSubsets of matching names (case-"
+                          "insensitive: Body/body), each part goes onto its namesake; off: none; FILE.json pairs names "
+                          'that differ: {"regions": {"Body": "body"}} (default: auto)')
     end_tolerance: float = option(0.002, metavar="F", digest=True, check=lambda v: 0.0 < v <= 0.1,
                                   digest_if=lambda o: o.match.end_tolerance != 0.002,
                                   problem="{flag} {value} must lie in (0, 0.1] (a share of the target's diagonal).",

@@ -291,7 +291,7 @@ def _steps(output: str, o: MorphOptions, run: RunState, src: MeshData, tgt: Mesh
             grids = {**decoded.grids, "shared": np.array(shared.grid, dtype=np.float64)}
             write_debug_images(o.run.debug_images, src, tgt, decoded.source, decoded.target, shared.uv, inputs.tris,
                                warped.colour, extra=warped.extra, grids=grids,
-                               target_tris=triangulate(tgt.face_counts) if inputs.match else None)
+                               target_tris=triangulate(tgt.face_counts) if inputs.match else None, match=inputs.match)
     result = reporting.morph_report(output, inputs, decoded, shared, warped, textures, o, written)
     result.update(timings_s=timer.times, job_digest=job_digest, path=shape.figures,
                   correspondence=inputs.match.figures if inputs.match else {"method": "index"})
@@ -319,11 +319,11 @@ def correspond(src: MeshData, tgt: MeshData, o: CorrespondenceOptions, timer) ->
     with timer.step("correspond", f"fitting the source onto the target's surface {what}"):
         if pairs:
             wrapped, match = surface_match_parts(src, tgt, pairs, progress=lambda k: progress.note(f"fitting: {k}"),
-                                                 poor=poor, start=whole, tolerance=o.end_tolerance)
+                                                 poor=poor, start=whole, tolerance=o.end_tolerance, regions=o.regions)
         else:
             wrapped, match = surface_match(src, tgt, tris.corners, o.landmarks,
                                            progress=lambda k: progress.note(f"fitting: step {k}"), poor=poor,
-                                           tolerance=o.end_tolerance)
+                                           tolerance=o.end_tolerance, regions=o.regions)
     reporting.log_correspondence(match.figures)
     return Inputs(src, wrapped, tris, match)
 
@@ -556,7 +556,7 @@ def write_output(output: str, inputs: Inputs, decoded: Decoded, shared: Shared, 
             plan = stage_plan(output, src, inputs.target, shared.uv, textures, o, warped.extra, shape.samples)
             if inputs.match is not None:
                 plan.provenance.update(correspondence_attributes(inputs.match.figures))
-            read = digest.files_read(src, inputs.target, run.scratch, o.match.landmarks)
+            read = digest.files_read(src, inputs.target, run.scratch, o.match.landmarks, o.match.regions)
             job_digest = digest.job_digest(read, o)
             out_dir = os.path.dirname(os.path.abspath(output))
             plan.provenance[digest.DIGEST_ATTR] = job_digest

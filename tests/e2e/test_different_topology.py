@@ -133,3 +133,20 @@ def test_a_udim_target_arrives_through_the_truth(tmp_path):
     a = read_texture(str(base / "source_warped.exr"), "test", data=True).pixels
     b = read_texture(str(base / "target_warped.exr"), "test", data=True).pixels
     assert psnr(a, b) >= 30.0
+
+
+def test_debug_images_show_the_end_surface_error_over_both_maps(pair, tmp_path):
+    """--debug-images with a surface correspondence adds correspondence_error.png: over the
+    source's map the end surface's distance from the target, over the target's the target's
+    from the end surface. This pair's end lies on the target (0.05 % of the diagonal at most,
+    mean), so almost every texel is below the tolerance (black to blue); none is red."""
+    pics = tmp_path / "pics"
+    assert main([pair["source"], pair["target"], "-o", str(tmp_path / "m.usdc"), "--frames", "1:2", "-q",
+                 "--debug-images", str(pics)]) == 0
+    img = read_texture(str(pics / "correspondence_error.png")).pixels[..., :3]
+    grey = np.all(np.abs(img - img[0, 0]) < 0.02, axis=2)  # the background and the gap
+    painted = img[~grey]
+    assert len(painted) > 0.2 * grey.size
+    red = (painted[:, 0] > 0.5) & (painted[:, 1] < 0.3)
+    yellow = (painted[:, 0] > 0.5) & (painted[:, 1] > 0.5)
+    assert red.mean() < 0.005 and yellow.mean() < 0.02, (red.mean(), yellow.mean())

@@ -130,3 +130,53 @@ def test_an_alignment_the_surfaces_cannot_decide_is_refused_with_the_figures(mon
     plain = _mesh(unit * np.array([2.0, 1.0, 1.0]), tris, cube_uvs(unit, tris), layer="source.usda")
     _w, m = _run(plain, _target(t_unit * np.array([2.6, 1.3, 1.3]), t_unit, t_tris), True, monkeypatch)
     assert "ambiguous" not in m.figures["alignment"]
+
+
+def _two_part(big_at, small_at, names, layer, rings=None):
+    """Two spheres as one mesh, radius 1 at ``big_at`` and 0.5 at ``small_at``, their faces the
+    GeomSubsets ``names`` (big, small)."""
+    from usdmorph.model import FaceSubset
+
+    if rings:
+        unit, tris, _st = latlong(rings, 2 * rings)
+    else:
+        unit, tris = icosphere(3)
+    points = np.vstack([unit + big_at, 0.5 * unit + small_at])
+    all_tris = np.vstack([tris, tris + len(unit)])
+    mesh = _mesh(points, all_tris, cube_uvs(np.vstack([unit, unit]), all_tris), layer=layer)
+    t = len(tris)
+    subsets = (FaceSubset(names[0], "", np.arange(t)), FaceSubset(names[1], "", np.arange(t, 2 * t)))
+    import dataclasses
+
+    return dataclasses.replace(mesh, subsets=subsets), all_tris, t
+
+
+def test_parts_go_onto_their_namesakes_when_both_meshes_name_them(monkeypatch, tmp_path):
+    # the source's big part is its Body, the target's big part its head: by shape alone the body
+    # goes onto the head; the names (case aside) say otherwise
+    src, s_tris, ts = _two_part([0.0, 0.0, 0.0], [1.9, 0.0, 0.0], ("Body", "Head"), "source.usda", rings=16)
+    tgt, t_tris, tt = _two_part([0.0, 0.0, 0.0], [1.9, 0.0, 0.0], ("head", "body"), "target.usda")
+    tgt_surface = Surface(tgt.points, t_tris)
+
+    def landed(m):
+        hit = tgt_surface.closest(m.end)
+        on_big = hit.tri < tt
+        v_body = np.zeros(len(src.points), bool)
+        v_body[s_tris[:ts].ravel()] = True
+        return float(on_big[v_body].mean()), float((~on_big[~v_body]).mean())
+
+    _w, m = _run(src, tgt, True, monkeypatch, poor="warn")
+    assert m.figures["regions"]["pairs"] == [{"source": "Body", "target": "body"}, {"source": "Head", "target": "head"}]
+    body_on_head, head_on_body = landed(m)
+    assert body_on_head == 0.0 and head_on_body == 0.0  # Body's every vertex on body (the small sphere)
+    _w, off = _run(src, tgt, True, monkeypatch, poor="warn", regions="off")
+    assert "regions" not in off.figures and landed(off)[0] > 0.9  # by shape: the Body lands on the head
+    # a file pairs names that differ; a name no subset has is refused naming the file and the prim
+    path = tmp_path / "parts.json"
+    path.write_text('{"regions": {"Body": "body", "Head": "head"}}')
+    _w, filed = _run(src, tgt, True, monkeypatch, poor="warn", regions=str(path))
+    assert landed(filed) == (0.0, 0.0)
+    path.write_text('{"regions": {"Torso": "body"}}')
+    with pytest.raises(InputError) as exc:
+        _run(src, tgt, True, monkeypatch, poor="warn", regions=str(path))
+    assert "parts.json" in exc.value.message and "'Torso'" in exc.value.message and "</World/Mesh>" in exc.value.message

@@ -59,7 +59,7 @@ def test_the_digest_fields_are_the_result_shaping_options():
     assert fields["frames"] == [1.0, 48.0]
     assert set(fields) == {o.name for o in options.MORPH_OPTIONS if o.spec.digest} - {
         "interpolation", "path_tolerance", "encoding", "correspondence", "variant", "source_variant", "target_variant",
-        "end_tolerance"}
+        "end_tolerance", "regions"}
     # the path's options shape the result only off the linear path: hashed only there
     arap = MorphOptions.from_flat({"interpolation": "arap"}).digest_fields()
     assert arap["interpolation"] == "arap" and arap["path_tolerance"] == 1e-4

@@ -23,6 +23,8 @@ from scipy.spatial import cKDTree
 
 from ..mesh import by_corner, triangle_edges
 from ..tolerances import TINY
+from .regions import ANY
+from .regions import closest as regions_closest
 from .surface import Surface
 
 #: proxy nodes the fit solves for (a source with fewer vertices uses each)
@@ -62,8 +64,9 @@ def thin_plate(points: np.ndarray, at: np.ndarray, to: np.ndarray) -> np.ndarray
     return points + RBFInterpolator(at, d, kernel="thin_plate_spline", degree=1)(points)
 
 
-def proxy(points: np.ndarray, normals: np.ndarray, tris: np.ndarray, count: int):
-    """(labels (n,), node positions (N, 3), node normals (N, 3), edges (E, 2), cell size)."""
+def proxy(points: np.ndarray, normals: np.ndarray, tris: np.ndarray, count: int, regions: np.ndarray | None = None):
+    """(labels (n,), node positions (N, 3), node normals (N, 3), edges (E, 2), cell size);
+    ``regions`` (n,): each vertex's region, which a cluster does not cross."""
     n = len(points)
     lo, hi = points.min(axis=0), points.max(axis=0)
     p = points[np.unique(tris)]
@@ -78,7 +81,10 @@ def proxy(points: np.ndarray, normals: np.ndarray, tris: np.ndarray, count: int)
         side = np.argmax(np.abs(normals), axis=1) * 2 + (normals[np.arange(n), np.argmax(np.abs(normals), axis=1)] < 0)
         dims = np.floor((hi - lo) / cell).astype(np.int64) + 1
         key = ((grid[:, 0] * dims[1] + grid[:, 1]) * dims[2] + grid[:, 2]) * 6 + side
-        _u, labels = np.unique(key, return_inverse=True)
+        if regions is not None:
+            key = np.stack([key, regions], axis=1)
+        _u, labels = np.unique(key, axis=0 if regions is not None else None, return_inverse=True)
+        labels = labels.ravel()
     count = int(labels.max()) + 1
     size = np.bincount(labels, minlength=count).astype(np.float64)
     nodes = np.stack([np.bincount(labels, points[:, k], count) for k in range(3)], axis=1) / size[:, None]
@@ -112,6 +118,22 @@ def _spread_weights(points: np.ndarray, normals: np.ndarray, labels: np.ndarray,
     return idx, w / w.sum(axis=1, keepdims=True)
 
 
+def _nearest_node(at: np.ndarray, samples: np.ndarray, node_region, sample_region) -> np.ndarray:
+    """(m,) the node nearest each target sample (among the nodes of the sample's region's pair,
+    where there are regions and that pair has nodes)."""
+    if node_region is None:
+        return cKDTree(at).query(samples)[1]
+    out = np.empty(len(samples), dtype=np.int64)
+    for label in np.unique(sample_region):
+        mine = sample_region == label
+        own = np.nonzero(node_region == label)[0] if label != ANY else np.zeros(0, np.int64)
+        if len(own) == 0:
+            out[mine] = cKDTree(at).query(samples[mine])[1]
+        else:
+            out[mine] = own[cKDTree(at[own]).query(samples[mine])[1]]
+    return out
+
+
 def _rows(points: np.ndarray, idx: np.ndarray, w: np.ndarray, nodes: int) -> sp.csr_matrix:
     """Rows r with r @ X = the points moved by the blend of their nodes' transforms."""
     m, k = idx.shape
@@ -131,17 +153,31 @@ def _normals_after(x: np.ndarray, normals: np.ndarray) -> np.ndarray:
 
 
 def nonrigid(source: Surface, aligned: np.ndarray, target: Surface, landmarks: tuple | None = None,
-             progress=None) -> tuple[np.ndarray, dict]:
+             progress=None, regions=None) -> tuple[np.ndarray, dict]:
     """Fit the proxy of ``aligned`` (the source's points after the similarity and the spline)
     onto ``target``; ``landmarks``: (source triangles (m,), barycentrics (m, 3), target
-    points (m, 3)). Returns (the fitted points (n, 3), the solve's figures)."""
+    points (m, 3)); ``regions`` (``regions.Regions``): each node looks only at its part's
+    namesake, each target sample pulls only nodes of the part that goes onto its own. Returns
+    (the fitted points (n, 3), the solve's figures)."""
     centre, size = target.points.mean(axis=0), max(target.diagonal, TINY)  # a unit diagonal for the weights
     pts = (aligned - centre) / size
     tgt = Surface((target.points - centre) / size, target.tris)
     moved_source = Surface(pts, source.tris)
     vnorm = moved_source.vertex_normals()
-    labels, nodes, node_n, edges, cell = proxy(pts, vnorm, source.tris, PROXY_NODES)
+    v_region = regions.vertex_labels(source.tris, len(pts)) if regions is not None else None
+    labels, nodes, node_n, edges, cell = proxy(pts, vnorm, source.tris, PROXY_NODES, v_region)
     n_nodes = len(nodes)
+    node_region = None
+    if regions is not None:
+        node_region = np.zeros(n_nodes, dtype=np.int64)
+        node_region[labels] = v_region
+    cache: dict = {}
+
+    def on_target(at):
+        if regions is None:
+            return tgt.closest(at)
+        return regions_closest(tgt, at, node_region, regions.target, cache)
+
     x = np.tile(np.vstack([np.eye(3), np.zeros((1, 3))]), (n_nodes, 1))  # (4N, 3) the identity per node
     d = _rows(nodes, np.arange(n_nodes)[:, None], np.ones((n_nodes, 1)), n_nodes)
     inc = sp.csr_matrix((np.concatenate([np.ones(len(edges)), -np.ones(len(edges))]),
@@ -159,6 +195,7 @@ def nonrigid(source: Surface, aligned: np.ndarray, target: Surface, landmarks: t
     if len(t_samples) > 4 * n_nodes:
         keep = np.random.default_rng(4).choice(len(t_samples), size=4 * n_nodes, replace=False, p=t_w)
         t_samples = t_samples[keep]
+    s_region = regions.target[tgt.closest(t_samples).tri] if regions is not None else None
     iterations, rejected = 0, 0.0
     for level, alpha in enumerate(STIFFNESS):
         far = REJECT_FAR[0] + (REJECT_FAR[1] - REJECT_FAR[0]) * level / max(len(STIFFNESS) - 1, 1)
@@ -167,12 +204,12 @@ def nonrigid(source: Surface, aligned: np.ndarray, target: Surface, landmarks: t
             if progress is not None:
                 progress(iterations)
             at = d @ x
-            hit = tgt.closest(at)
+            hit = on_target(at)
             facing = np.einsum("nd,nd->n", _normals_after(x, node_n), tgt.normals[hit.tri]) > NORMAL_DOT
             ok = (hit.distance <= far) & facing & ~tgt.on_rim(hit)
             rejected = 1.0 - float(ok.mean())
             w = sp.diags(ok.astype(np.float64))
-            nearest = cKDTree(at).query(t_samples)[1]
+            nearest = _nearest_node(at, t_samples, node_region, s_region)
             pull = _rows(nodes[nearest], nearest[:, None], np.ones((len(nearest), 1)), n_nodes)
             blocks = [alpha * stiff, w @ d, np.sqrt(PULL_WEIGHT) * pull]
             rhs = [np.zeros((stiff.shape[0], 3)), w @ hit.point, np.sqrt(PULL_WEIGHT) * t_samples]
@@ -189,7 +226,7 @@ def nonrigid(source: Surface, aligned: np.ndarray, target: Surface, landmarks: t
             if change < CONVERGED:
                 break
         # soften only while the fit needs it: a soft fit of a surface already reached slides along it
-        reached = tgt.closest(d @ x).distance
+        reached = on_target(d @ x).distance
         if rejected <= FITTED_REJECTED and float(np.mean(reached)) <= FITTED_DISTANCE:
             break
     idx, w_s = _spread_weights(pts, vnorm, labels, nodes, node_n, cell)

@@ -26,6 +26,8 @@ from ..tolerances import TINY
 from ..triangles import islands, weld
 from . import align, reach
 from .landmarks import Placed, place, read_landmarks
+from .regions import closest as closest_within
+from .regions import find as find_regions
 from .surface import Surface
 
 log = logging.getLogger("usdmorph")
@@ -160,8 +162,8 @@ def _wrapped(src: MeshData, tgt: MeshData, end: np.ndarray, hit_tri, hit_bary, t
 
 
 def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks: str | None,
-                  progress=None, poor: str = "refuse", start=None, tolerance: float = END_TOLERANCE
-                  ) -> tuple[MeshData, Match]:
+                  progress=None, poor: str = "refuse", start=None, tolerance: float = END_TOLERANCE,
+                  regions: str = "auto") -> tuple[MeshData, Match]:
     """The surface correspondence of ``src`` onto ``tgt`` (both in the source's frame):
     (the wrapped target, the match). A poor match (``_judge``) raises ``InputError`` (``poor``
     "refuse"), is logged ("warn": ``--accept-poor-match``) or passes ("ignore": a part of a whole
@@ -175,6 +177,16 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
     vtris = src.face_indices[src_tris]
     s_surf = Surface(src.points, vtris)
     placed = _landmarks(landmarks, src, tgt, s_surf, t_surf) if landmarks else None
+    parts = find_regions(src, tgt, triangulate(src.face_counts).face, triangulate(tgt.face_counts).face, regions)
+    if parts is not None:  # a whole asset's mesh pairs are listed at debug level: one line each would be many
+        log.log(logging.DEBUG if poor == "ignore" else logging.INFO, "regions of %s: %s", src.prim_path,
+                ", ".join(f"{a} onto {b}" for a, b in parts.names))
+    within: dict = {}
+
+    def near(points):  # each vertex's closest point on the target (on its part's namesake)
+        if parts is None:
+            return t_surf.closest(points)
+        return closest_within(t_surf, points, parts.vertex_labels(vtris, len(points)), parts.target, within)
     sim = _alignment(s_surf, t_surf, placed, start)
     aligned = sim.apply(src.points)
     lm = None
@@ -182,26 +194,28 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
         at = Surface(aligned, vtris).at(placed.source_tri, placed.source_bary)
         aligned = thin_plate(aligned, at, placed.target_point)
         lm = (placed.source_tri, placed.source_bary, placed.target_point)
-    fitted, solve = nonrigid(s_surf, aligned, t_surf, lm, progress=progress)
+    fitted, solve = nonrigid(s_surf, aligned, t_surf, lm, progress=progress, regions=parts)
     fixed = None
     if placed is not None:
         fixed = np.zeros(len(src.points), bool)
         fixed[vtris[placed.source_tri].ravel()] = True
     if DENSE:
-        fitted, dense = reach.arap_fit(fitted, vtris, t_surf, fixed=fixed, rest=sim.apply(src.points))
+        fitted, dense = reach.arap_fit(fitted, vtris, t_surf, fixed=fixed, rest=sim.apply(src.points), regions=parts)
         solve.update(dense)
-    hit = t_surf.closest(fitted)
+    hit = near(fitted)
     end = hit.point
     if DENSE:
-        end, pulled = reach.pull(end, vtris, t_surf, fixed=fixed, tolerance=tolerance)
+        end, pulled = reach.pull(end, vtris, t_surf, fixed=fixed, tolerance=tolerance, regions=parts)
         solve.update(pulled)
-        hit = t_surf.closest(end)
+        hit = near(end)
         end = hit.point
     if placed is not None:
         end = _meet_landmarks(end, vtris, placed)
     target_st = tgt.uv.corners()[t_tri]
     figures = measure(end, fitted, vtris, t_surf, hit.distance)
     figures = {"method": "surface", "alignment": sim.figures(), **solve, **figures, "end_tolerance": tolerance}
+    if parts is not None:
+        figures["regions"] = parts.figures()
     if placed is not None:
         residual = np.linalg.norm(Surface(end, vtris).at(placed.source_tri, placed.source_bary) - placed.target_point,
                                   axis=1) / max(t_surf.diagonal, TINY)
@@ -313,7 +327,7 @@ def pair_parts(src: MeshData, tgt: MeshData, poor: str = "refuse") -> tuple[list
 
 
 def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None, poor: str = "refuse",
-                        start=None, tolerance: float = END_TOLERANCE) -> tuple[MeshData, Match]:
+                        start=None, tolerance: float = END_TOLERANCE, regions: str = "auto") -> tuple[MeshData, Match]:
     """``surface_match`` mesh by mesh (``pair_parts``), the results joined: one surface, one
     match, measured on the whole. A pair that matches poorly is refused by name."""
     started = time.perf_counter()
@@ -323,7 +337,8 @@ def surface_match_parts(src: MeshData, tgt: MeshData, pairs, progress=None, poor
         log.info("fitting %s onto %s", src.parts[i].name, tgt.parts[j].name)
         wrapped, match = surface_match(s_part, t_part, triangulate(s_part.face_counts).corners, None,
                                        progress=(lambda step, k=k: progress(f"{k + 1}/{len(pairs)}, {step}"))
-                                       if progress else None, poor="ignore", start=start, tolerance=tolerance)
+                                       if progress else None, poor="ignore", start=start, tolerance=tolerance,
+                                       regions=regions)
         ends.append(match.end)
         fitted.append(match.fitted)
         corner_st.append(wrapped.uv.values[wrapped.uv.corner_index])

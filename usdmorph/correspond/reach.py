@@ -27,6 +27,7 @@ from scipy.sparse.linalg import cg
 
 from ..mesh import by_corner, triangle_edges
 from ..tolerances import TINY
+from .regions import closest as regions_closest
 from .surface import Surface
 
 #: target samples per end vertex (at least); in the bend, a pair (vertex and target point, or
@@ -40,6 +41,8 @@ NEAR = 0.05
 #: steps at each
 ARAP_STIFFNESS = (3.0, 1.0, 0.3, 0.1)
 ARAP_INNER = 3
+#: the bend's anchor of each vertex to where the proxy's fit put it (against one vertex's data)
+ANCHOR = 0.02
 
 
 def _edges(tris: np.ndarray) -> np.ndarray:
@@ -112,7 +115,7 @@ def _cotan_edges(points: np.ndarray, tris: np.ndarray):
 
 
 def arap_fit(fitted: np.ndarray, tris: np.ndarray, target: Surface, fixed: np.ndarray | None = None,
-             progress=None, rest: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+             progress=None, rest: np.ndarray | None = None, regions=None) -> tuple[np.ndarray, dict]:
     """The fitted surface bent further onto ``target``, both ways, as rigidly as it can be
     locally (as-rigid-as-possible, Sorkine and Alexa 2007, with closest points as data): every
     vertex drawn to its closest point on the target and every target sample to its closest
@@ -134,7 +137,8 @@ def arap_fit(fitted: np.ndarray, tris: np.ndarray, target: Surface, fixed: np.nd
     sign = -1.0 if wound_against(Surface(start, tris), tgt) else 1.0
     s_normal = sign * tgt.normals[s_tri]
     per_sample = weights * len(samples) * n / len(samples)
-    reachable = _reachable(tgt, s_tri, Surface(start, tris).closest(samples).distance)
+    near = _Near(regions, tris, n)
+    reachable = _reachable(tgt, s_tri, near.to_surface(Surface(start, tris), samples, s_tri).distance)
     x = start.copy()
     steps = 0
     for alpha in ARAP_STIFFNESS:
@@ -160,10 +164,10 @@ def arap_fit(fitted: np.ndarray, tris: np.ndarray, target: Surface, fixed: np.nd
             np.add.at(b, i, half)
             np.add.at(b, j, -half)
             surf = Surface(x, tris)
-            v_hit = tgt.closest(x)
+            v_hit = near.to_target(tgt, x)
             vn = surf.vertex_normals()
             v_ok = (np.einsum("nd,nd->n", vn, sign * tgt.normals[v_hit.tri]) > FACING) & (v_hit.distance <= NEAR)
-            s_hit = surf.closest(samples)
+            s_hit = near.to_surface(surf, samples, s_tri)
             s_ok = (np.einsum("sd,sd->s", surf.normals[s_hit.tri], s_normal) > FACING) & reachable
             rows = np.repeat(np.nonzero(s_ok)[0], 3)
             pull = sp.csr_matrix((s_hit.bary[s_ok].ravel(), (rows, tris[s_hit.tri[s_ok]].ravel())),
@@ -175,10 +179,32 @@ def arap_fit(fitted: np.ndarray, tris: np.ndarray, target: Surface, fixed: np.nd
                 v_target = np.where(fixed[:, None], x, v_hit.point)
             else:
                 v_target = v_hit.point
-            a = (alpha * lap + pull.T @ wp @ pull + sp.diags(hold)).tocsr()
-            rhs = alpha * b + pull.T @ (wp @ samples) + hold[:, None] * v_target
+            # and a light anchor to where the fit put each vertex: a part the surfaces do not hold
+            # in place (a lid turned about its axis) does not drift from step to step
+            a = (alpha * lap + pull.T @ wp @ pull + sp.diags(hold + ANCHOR)).tocsr()
+            rhs = alpha * b + pull.T @ (wp @ samples) + hold[:, None] * v_target + ANCHOR * start
             x = _solve(a, rhs, x)
     return x * size + centre, {"arap_steps": steps}
+
+
+class _Near:
+    """Closest points asked within regions (``regions.py``) when there are some: a source vertex
+    on its part's namesake, a target sample on the source part that goes onto its part."""
+
+    def __init__(self, regions, tris: np.ndarray, n: int):
+        self.regions = regions
+        self.vertex = regions.vertex_labels(tris, n) if regions is not None else None
+        self.cache: dict = {}
+
+    def to_target(self, target: Surface, points: np.ndarray):
+        if self.regions is None:
+            return target.closest(points)
+        return regions_closest(target, points, self.vertex, self.regions.target, self.cache)
+
+    def to_surface(self, surface: Surface, samples: np.ndarray, sample_tri: np.ndarray):
+        if self.regions is None:
+            return surface.closest(samples)
+        return regions_closest(surface, samples, self.regions.target[sample_tri], self.regions.source)
 
 
 def _reachable(target: Surface, sample_tri: np.ndarray, distance: np.ndarray) -> np.ndarray:
@@ -215,7 +241,7 @@ PULL_FACING = -0.2
 
 
 def pull(end: np.ndarray, tris: np.ndarray, target: Surface, fixed: np.ndarray | None = None,
-         tolerance: float = 0.002):
+         tolerance: float = 0.002, regions=None):
     """``end`` (vertices on ``target``) slid over the target so that each target sample has an
     end triangle on it: the corners of the end triangle closest to a sample pulled towards it,
     the displacement kept smooth over the source's edges, the result projected onto the target
@@ -234,14 +260,16 @@ def pull(end: np.ndarray, tris: np.ndarray, target: Surface, fixed: np.ndarray |
     sign = -1.0 if wound_against(Surface(x, tris), tgt) else 1.0
     s_normal = sign * tgt.normals[s_tri]
     per_sample = weights * len(samples)
-    hold = np.full(n, PULL_HOLD)
+    hold = np.full(n, PULL_HOLD)  # to where the pull started: no drift from step to step
+    first = x.copy()
     if fixed is not None:
         hold[fixed] = 1e4
-    reachable = _reachable(tgt, s_tri, Surface(x, tris).closest(samples).distance)
+    near = _Near(regions, tris, n)
+    reachable = _reachable(tgt, s_tri, near.to_surface(Surface(x, tris), samples, s_tri).distance)
     steps, p99 = 0, 0.0
     for alpha in PULL_STIFFNESS:
         surf = Surface(x, tris)
-        hit = surf.closest(samples)
+        hit = near.to_surface(surf, samples, s_tri)
         p99 = _quantile(hit.distance, weights, 0.99)
         if p99 <= tolerance:
             break
@@ -251,13 +279,13 @@ def pull(end: np.ndarray, tris: np.ndarray, target: Surface, fixed: np.ndarray |
         pm = sp.csr_matrix((hit.bary[ok].ravel(), (rows, tris[hit.tri[ok]].ravel())), shape=(len(samples), n))
         wp = sp.diags(per_sample * ok)
         a = (alpha * lap + pm.T @ wp @ pm + sp.diags(hold)).tocsr()
-        rhs = alpha * (lap @ x) + pm.T @ (wp @ samples) + hold[:, None] * x
-        moved = tgt.closest(_solve(a, rhs, x)).point
+        rhs = alpha * (lap @ x) + pm.T @ (wp @ samples) + hold[:, None] * first
+        moved = near.to_target(tgt, _solve(a, rhs, x)).point
         if fixed is not None:
             moved[fixed] = x[fixed]
         x = moved
     else:
-        p99 = _quantile(Surface(x, tris).closest(samples).distance, weights, 0.99)
+        p99 = _quantile(near.to_surface(Surface(x, tris), samples, s_tri).distance, weights, 0.99)
     return x * size + centre, {"pull_steps": steps, "pulled_p99": round(p99, 6)}
 
 

@@ -63,3 +63,31 @@ def display_rgb(pixels: np.ndarray, layout: str, premultiplied: bool = True) -> 
     if has_alpha(layout):
         pixels = (unpremultiply(pixels, layout) if premultiplied else pixels)[..., :-1]
     return np.repeat(pixels, 3, axis=2) if pixels.shape[2] == 1 else pixels[..., :3]
+
+
+def heat(values: np.ndarray, tolerance: float) -> np.ndarray:
+    """(..., 3) linear colours of distances: black at 0, blue up to ``tolerance``, then yellow at
+    twice it, red from five times on."""
+    x = np.asarray(values, dtype=np.float64) / max(float(tolerance), 1e-300)
+    stops = np.array([0.0, 1.0, 2.0, 5.0])
+    colours = np.array([[0.0, 0.0, 0.0], [0.05, 0.15, 0.6], [0.9, 0.8, 0.05], [0.85, 0.05, 0.02]])
+    out = np.stack([np.interp(x, stops, colours[:, k]) for k in range(3)], axis=-1)
+    return out.astype(np.float32)
+
+
+def heat_over_uv(tri_st: np.ndarray, tri_points: np.ndarray, distance_of, tolerance: float, size: int = 512,
+                 aspect: float = 1.0) -> np.ndarray:
+    """A UV map (``tri_st`` (t, 3, 2)) filled with a distance at every texel: the surface point
+    there (``tri_points`` (t, 3, 3)) handed to ``distance_of`` ((m, 3) -> (m,)), coloured by
+    ``heat``; grey where no triangle is, the wireframe over it."""
+    from ..raster import rasterize
+
+    width = max(1, round(size * aspect))
+    tri_id, bary, inside = rasterize(tri_st, width, size, ring=0.0)
+    img = np.full((size, width, 3), 0.5, dtype=np.float32)
+    ys, xs = np.nonzero(inside)
+    if len(ys):
+        t = tri_id[ys, xs]
+        points = np.einsum("mk,mkd->md", bary[ys, xs].astype(np.float64), tri_points[t])
+        img[ys, xs] = heat(distance_of(points), tolerance)
+    return draw_uv_layout(img, tri_st, size, None, aspect)

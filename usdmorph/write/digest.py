@@ -35,10 +35,11 @@ def job_digest(files: list[str], options: MorphOptions) -> str:
     return h.hexdigest()
 
 
-def files_read(src: MeshData, tgt: MeshData, scratch: str, landmarks: str | None = None) -> list[str]:
+def files_read(src: MeshData, tgt: MeshData, scratch: str, landmarks: str | None = None,
+               regions: str | None = None) -> list[str]:
     """Every file the morph read, once each, in a fixed order: the two layers, then each
     texture (every UDIM tile) of the colour and the other inputs (of every material a baked side
-    wears), then the landmarks. A
+    wears), then the landmarks and a regions file (``regions`` other than auto or off). A
     texture inside a .usdz is covered by its package (the layer)."""
     files = []
     for mesh in (src, tgt):
@@ -48,6 +49,8 @@ def files_read(src: MeshData, tgt: MeshData, scratch: str, landmarks: str | None
             files += [p for _t, p in ref.udim_tiles] if ref.udim_tiles else [ref.resolved]
     if landmarks:
         files.append(landmarks)
+    if regions and regions not in ("auto", "off"):
+        files.append(regions)
     scratch = os.path.abspath(scratch) + os.sep
     out, seen = [], set()
     for f in map(os.path.abspath, files):
