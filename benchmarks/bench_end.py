@@ -5,7 +5,7 @@ Pairs: the Open Chess Set's King into its Queen, the Teapot asset's Utah variant
 one, Spot into Blub with the six landmarks of ``tools/spot_blub.py`` (../shared/assets; skipped
 when absent). Each is read as the CLI reads it, then matched twice: by today's correspondence
 (the proxy's fit, then the dense bend and the pull of ``correspond/reach.py``) and by 0.7's (the
-proxy's fit annealed to its softest, then each vertex projected). Measured on each end surface
+proxy's fit annealed to its softest, then each vertex projected; no regions). Measured on each end surface
 (the source's triangles at their end points) against the target's triangles, as shares of the
 target's diagonal, with 20,000 area-weighted samples each way:
 
@@ -87,7 +87,7 @@ def _one(src, tgt, landmarks, peer: bool) -> dict:
         match.DENSE, fit.STIFFNESS = False, STIFFNESS_0_7
     try:
         started = time.perf_counter()
-        wrapped, m = match.surface_match(src, tgt, tris, landmarks, poor="warn")
+        wrapped, m = match.surface_match(src, tgt, tris, landmarks, poor="warn", regions="off" if peer else "auto")
         seconds = time.perf_counter() - started
     finally:
         match.DENSE, fit.STIFFNESS = saved

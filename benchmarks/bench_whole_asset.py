@@ -8,9 +8,9 @@ Run by hand (needs ../shared/assets):
 Each case is ``usdmorph.morph`` in this process (the reader and verifier children included),
 timed from call to return: the *pair* (the source's five meshes onto the target's, a surface
 correspondence mesh by mesh) and the *self* morph (the source onto itself: one topology, index
-correspondence; both sides are still baked). The car kit's pairs are refused today as too loose
-a fit (issue 26), so the pair runs with ``accept_poor_match``: what is timed is the work a
-successful run does. Printed: the median of each, their ratio, and the
+correspondence; both sides are still baked). The pair runs with ``accept_poor_match`` (the
+sedan -> formula pair is refused as too loose a fit; ambulance -> sedan passes since 0.8): what
+is timed is the work a successful run does. Printed: the median of each, their ratio, and the
 steps' times of the last run of each.
 """
 
