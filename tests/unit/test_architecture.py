@@ -34,7 +34,7 @@ ROOMS = {
     # nothing compiles at run time (issue 24): no JIT anywhere
     "numba": (), "llvmlite": (), "pyximport": (),
     "xatlas": ("uv/packing.py",),
-    "igl": ("correspond/surface.py", "uv/untangle.py"),
+    "igl": ("uv/untangle.py",),  # SLIM; closest points are the kernel room's since 0.8
     "MaterialX": ("read/mtlx_document.py",),
     "mitsuba": ("preview/render.py",),
     "drjit": ("preview/render.py",),
