@@ -58,10 +58,6 @@ PACKING_THICKNESS = 1e-9
 #: Packing: a gap this close to the wanted gap (in texels) is the wanted gap.
 PACKING_GAP = 1e-9
 
-#: A 3D triangle whose Gram determinant is at most this share of its edges' squared lengths
-#: multiplied has no barycentric frame: a point on it takes its first corner (correspond/).
-SINGULAR_GRAM = 1e-12
-
 #: The shape path (``_kernels/path.py``): an edge length at most ``PATH_LENGTH_FLOOR`` has no
 #: direction, and a face J e_src whose two edges span a normal at most ``PATH_PLANE_FLOOR``
 #: times the first edge squared has no plane to turn the lerped lengths in (it keeps J e_src);

@@ -24,17 +24,11 @@ def build(tri):
     return lo[:used].copy(), hi[:used].copy(), child[:used].copy(), order
 
 
-def query(tri, tree, queries, normals=None, tri_normals=None, min_dot=0.0):
+def query(tri, tree, queries):
     """(squared distances (q,), triangles (q,), barycentrics (q, 3)) of the closest point on
-    ``tri`` to each query; with ``normals`` (q, 3) and ``tri_normals`` (t, 3), only triangles
-    whose normal's dot product with the query's exceeds ``min_dot`` (triangle -1 and an infinite
-    distance where none does)."""
+    ``tri`` (the triangles ``tree`` was built over) to each query."""
     lo, hi, child, order = tree
     q = _c(queries, dtype=np.float64).reshape(-1, 3)
     dist2, tris, bary = np.empty(len(q)), np.empty(len(q), dtype=np.int64), np.empty((len(q), 3))
-    filtered = normals is not None
-    n = _c(normals, dtype=np.float64) if filtered else np.zeros((0, 3))
-    tn = _c(tri_normals, dtype=np.float64) if filtered else np.zeros((0, 3))
-    _native.closest_points(thread_count(), _c(tri, dtype=np.float64), lo, hi, child, order, q, n, tn, filtered,
-                           float(min_dot), dist2, tris, bary)
+    _native.closest_points(thread_count(), _c(tri, dtype=np.float64), lo, hi, child, order, q, dist2, tris, bary)
     return dist2, tris, bary

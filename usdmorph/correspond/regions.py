@@ -51,7 +51,7 @@ class Regions:
 
 
 def closest(surface: Surface, queries: np.ndarray, labels: np.ndarray, tri_labels: np.ndarray,
-            cache: dict | None = None, normals=None, min_dot: float = 0.0) -> Hit:
+            cache: dict | None = None) -> Hit:
     """``surface.closest`` with each query restricted to the triangles of its label
     (``tri_labels``; a query labelled ``ANY``, or whose label no triangle has, looks at all)."""
     q = np.asarray(queries, dtype=np.float64).reshape(-1, 3)
@@ -70,7 +70,7 @@ def closest(surface: Surface, queries: np.ndarray, labels: np.ndarray, tri_label
                 sub, index = Surface(surface.points, surface.tris[own]), own
                 if cache is not None:
                     cache[key] = (sub, index)
-        hit = sub.closest(q[mine], None if normals is None else normals[mine], min_dot)
+        hit = sub.closest(q[mine])
         dist[mine], bary[mine], point[mine] = hit.distance, hit.bary, hit.point
         tri[mine] = hit.tri if index is None else index[hit.tri]
     return Hit(dist, tri, bary, point)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh import by_corner, triangle_edges
-from ..tolerances import SINGULAR_GRAM, TINY
+from ..tolerances import TINY
 
 
 @dataclass(frozen=True)
@@ -73,10 +73,9 @@ class Surface:
         on_edge = hit.bary[np.arange(len(low)), low] < 1e-9
         return on_edge & rim[hit.tri, low]
 
-    def closest(self, queries: np.ndarray, normals: np.ndarray | None = None, min_dot: float = 0.0) -> Hit:
-        """The closest point of the surface to each query; with ``normals`` (q, 3), the closest
-        on a triangle whose normal's dot product with the query's exceeds ``min_dot`` (where no
-        triangle does: the closest of all)."""
+    def closest(self, queries: np.ndarray) -> Hit:
+        """The closest point of the surface to each query (an infinite distance when the surface
+        has no triangle)."""
         from .._kernels import closest as kernel
 
         q = np.ascontiguousarray(queries, dtype=np.float64).reshape(-1, 3)
@@ -86,30 +85,9 @@ class Surface:
         if self._tree is None:
             self._corners = np.ascontiguousarray(self.points[self.tris])
             self._tree = kernel.build(self._corners)
-        if normals is None:
-            d2, tri, bary = kernel.query(self._corners, self._tree, q)
-        else:
-            d2, tri, bary = kernel.query(self._corners, self._tree, q, normals, self.normals, min_dot)
-            none = tri < 0
-            if none.any():
-                d2[none], tri[none], bary[none] = kernel.query(self._corners, self._tree, q[none])
+        d2, tri, bary = kernel.query(self._corners, self._tree, q)
         point = np.einsum("qk,qkd->qd", bary, self._corners[tri])
         return Hit(np.sqrt(np.maximum(d2, 0.0)), tri, bary, point)
-
-    def barycentrics(self, tri: np.ndarray, point: np.ndarray) -> np.ndarray:
-        """(q, 3) barycentrics of points on triangles ``tri`` (clamped, summing to 1; a
-        degenerate triangle gives its first corner)."""
-        p = self.points[self.tris[tri]]
-        e0, e1, v = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], point - p[:, 0]
-        d00, d01, d11 = (e0 * e0).sum(1), (e0 * e1).sum(1), (e1 * e1).sum(1)
-        d20, d21 = (v * e0).sum(1), (v * e1).sum(1)
-        den = d00 * d11 - d01 * d01
-        ok = np.abs(den) > SINGULAR_GRAM * np.maximum(d00 * d11, TINY)
-        safe = np.where(ok, den, 1.0)
-        b1 = np.where(ok, (d11 * d20 - d01 * d21) / safe, 0.0)
-        b2 = np.where(ok, (d00 * d21 - d01 * d20) / safe, 0.0)
-        bary = np.clip(np.stack([1.0 - b1 - b2, b1, b2], axis=1), 0.0, 1.0)
-        return bary / np.maximum(bary.sum(axis=1, keepdims=True), TINY)
 
     def at(self, tri: np.ndarray, bary: np.ndarray, points: np.ndarray | None = None) -> np.ndarray:
         """(q, 3) the points at (triangle, barycentrics), on ``points`` (default: this

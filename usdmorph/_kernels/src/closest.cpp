@@ -3,9 +3,7 @@
 //
 // The tree is flat arrays the caller holds (correspond/surface.py): per node its box (lo, hi)
 // and either its two children or, for a leaf, a run of the triangle order. A query keeps the
-// best squared distance so far and skips every box farther than it. Optionally a query has a
-// normal and only triangles whose normal's dot product with it exceeds min_dot count (a point
-// on a thin wall's outside never lands on its inside).
+// best squared distance so far and skips every box farther than it.
 #include "kernels.hpp"
 
 namespace usdmorph {
@@ -146,14 +144,10 @@ std::int64_t build_tree(const View<double, 3>& tri, std::int64_t leaf, const Vie
 
 bool closest_points(const Parallel& par, const View<double, 3>& tri, const View<double, 2>& lo, const View<double, 2>& hi,
                     const View<std::int64_t, 2>& child, const View<std::int64_t, 1>& order, const View<double, 2>& queries,
-                    const View<double, 2>& query_normals, const View<double, 2>& tri_normals, bool filtered, double min_dot,
                     const View<double, 1>& dist2, const View<std::int64_t, 1>& out_tri, const View<double, 2>& bary) {
     const std::int64_t nodes = lo.size(0);
     return par.for_each(queries.size(0), [&](std::int64_t q) {
         const double p[3] = {queries(q, 0), queries(q, 1), queries(q, 2)};
-        double n[3] = {0.0, 0.0, 0.0};
-        if (filtered)
-            for (int d = 0; d < 3; ++d) n[d] = query_normals(q, d);
         double best = std::numeric_limits<double>::infinity();
         std::int64_t best_tri = -1;
         double best_w[3] = {1.0, 0.0, 0.0};
@@ -166,8 +160,6 @@ bool closest_points(const Parallel& par, const View<double, 3>& tri, const View<
             if (child(node, 0) < 0) {
                 for (std::int64_t i = -1 - child(node, 0); i < child(node, 1); ++i) {
                     const std::int64_t t = order(i);
-                    if (filtered && tri_normals(t, 0) * n[0] + tri_normals(t, 1) * n[1] + tri_normals(t, 2) * n[2] <= min_dot)
-                        continue;
                     double w[3];
                     const double a[3] = {tri(t, 0, 0), tri(t, 0, 1), tri(t, 0, 2)};
                     const double b[3] = {tri(t, 1, 0), tri(t, 1, 1), tri(t, 1, 2)};

@@ -72,7 +72,6 @@ std::int64_t build_tree(const View<double, 3>& tri, std::int64_t leaf, const Vie
                         const View<std::int64_t, 2>& child, const View<std::int64_t, 1>& order);
 bool closest_points(const Parallel& par, const View<double, 3>& tri, const View<double, 2>& lo, const View<double, 2>& hi,
                     const View<std::int64_t, 2>& child, const View<std::int64_t, 1>& order, const View<double, 2>& queries,
-                    const View<double, 2>& query_normals, const View<double, 2>& tri_normals, bool filtered, double min_dot,
                     const View<double, 1>& dist2, const View<std::int64_t, 1>& out_tri, const View<double, 2>& bary);
 
 }  // namespace usdmorph

@@ -273,21 +273,18 @@ PYBIND11_MODULE(_native, m) {
     });
 
     m.def("closest_points", [](int threads, py::array tri, py::array lo, py::array hi, py::array child, py::array order,
-                               py::array queries, py::array query_normals, py::array tri_normals, bool filtered, double min_dot,
-                               py::array dist2, py::array out_tri, py::array bary) {
+                               py::array queries, py::array dist2, py::array out_tri, py::array bary) {
         auto a = in<double, 3>(tri, "tri");
         auto b = in<double, 2>(lo, "lo");
         auto c = in<double, 2>(hi, "hi");
         auto d = in<std::int64_t, 2>(child, "child");
         auto e = in<std::int64_t, 1>(order, "order");
         auto f = in<double, 2>(queries, "queries");
-        auto g = in<double, 2>(query_normals, "query_normals");
-        auto h = in<double, 2>(tri_normals, "tri_normals");
         auto o1 = out<double, 1>(dist2, "dist2");
         auto o2 = out<std::int64_t, 1>(out_tri, "tri");
         auto o3 = out<double, 2>(bary, "bary");
         released(threads, [&](const Parallel& par) {
-            return closest_points(par, a, b, c, d, e, f, g, h, filtered, min_dot, o1, o2, o3);
+            return closest_points(par, a, b, c, d, e, f, o1, o2, o3);
         });
     });
 }
