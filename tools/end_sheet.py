@@ -24,6 +24,7 @@ from pxr import Usd  # noqa: E402
 
 from usdmorph.mesh import triangulate  # noqa: E402
 from usdmorph.preview.render import FOV_DEGREES, VIEWS, _lights, _mitsuba, corner_normals, sheet  # noqa: E402
+from usdmorph.preview.render import _camera as preview_camera  # noqa: E402
 from usdmorph.preview.usd_scene import read_scene  # noqa: E402
 from usdmorph.read.usd_mesh import read_inputs  # noqa: E402
 from usdmorph.write import image_write  # noqa: E402
@@ -51,17 +52,13 @@ def _recorded_target(stage_path: str):
     return out
 
 
-def _camera(points: np.ndarray, view: str, zoom):
+def _camera(points: np.ndarray, view: str, zoom, up_axis: str):
+    """The preview's camera (``preview/render.py``) framing ``points``, or with ``zoom`` the
+    sphere of radius R about (X, Y, Z)."""
     if zoom is not None:
         centre, radius = np.asarray(zoom[:3], dtype=np.float64), float(zoom[3])
-    else:
-        lo, hi = points.min(axis=0), points.max(axis=0)
-        centre = (lo + hi) / 2
-        radius = float(np.linalg.norm(points - centre, axis=1).max()) or 1.0
-    d = np.array(VIEWS[view], dtype=np.float64)
-    d /= np.linalg.norm(d)
-    distance = 1.08 * radius / np.sin(np.radians(FOV_DEGREES / 2))
-    return centre + d * distance, centre, np.array([0.0, 1.0, 0.0])
+        points = centre + radius * np.vstack([np.eye(3), -np.eye(3)])
+    return preview_camera(points, view, up_axis)
 
 
 def _render(points: np.ndarray, tris: np.ndarray, camera, size: int, samples: int) -> np.ndarray:
@@ -108,7 +105,7 @@ def main() -> int:
     t_tris = tgt.face_indices[triangulate(tgt.face_counts).corners]
     every = np.concatenate([f["points"] for f in scene["frames"]] + [tgt.points])
     zoom = [float(v) for v in a.zoom.split(",")] if a.zoom else None
-    camera = _camera(every, a.view, zoom)
+    camera = _camera(every, a.view, zoom, scene["up_axis"])
     pictures, labels = [], []
     for frame in scene["frames"]:
         pictures.append(_render(frame["points"], tri_points, camera, a.size, a.samples))

@@ -200,12 +200,14 @@ def surface_match(src: MeshData, tgt: MeshData, src_tris: np.ndarray, landmarks:
         fixed = np.zeros(len(src.points), bool)
         fixed[vtris[placed.source_tri].ravel()] = True
     if DENSE:
-        fitted, dense = reach.arap_fit(fitted, vtris, t_surf, fixed=fixed, rest=sim.apply(src.points), regions=parts)
+        fitted, dense = reach.arap_fit(fitted, vtris, t_surf, fixed=fixed, rest=sim.apply(src.points), regions=parts,
+                                       progress=(lambda k: progress(f"bend {k}")) if progress else None)
         solve.update(dense)
     hit = near(fitted)
     end = hit.point
     if DENSE:
-        end, pulled = reach.pull(end, vtris, t_surf, fixed=fixed, tolerance=tolerance, regions=parts)
+        end, pulled = reach.pull(end, vtris, t_surf, fixed=fixed, tolerance=tolerance, regions=parts,
+                                 progress=(lambda k: progress(f"pull {k}")) if progress else None)
         solve.update(pulled)
         hit = near(end)
         end = hit.point

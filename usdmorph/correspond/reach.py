@@ -52,7 +52,8 @@ def _edges(tris: np.ndarray) -> np.ndarray:
 
 def against_target(end: Surface, target: Surface, tolerance: float = 0.002, flip: bool | None = None) -> np.ndarray:
     """(t,) bool: the end triangle faces against every triangle of ``target`` near the target's
-    point closest to its centre (within ``tolerance`` of the target's diagonal), so a thin wall,
+    point closest to its centre (within ``tolerance`` of the target's diagonal, exactly: the
+    candidates a ball query finds are measured to the triangle), so a thin wall,
     a rim or a crease, where the triangle under it may face the other way while one beside it
     faces its way, does not count. The target's winding as a whole is reconciled first
     (``flip``: None to find it, ``wound_against``)."""
@@ -81,11 +82,31 @@ def against_target(end: Surface, target: Surface, tolerance: float = 0.002, flip
         sizes = np.fromiter((len(v) for v in lists), np.int64, len(lists))
         cand = group[np.fromiter((j for v in lists for j in v), np.int64, int(sizes.sum()))]
         owner = np.repeat(np.arange(len(suspect)), sizes)
-        close = np.linalg.norm(t_centres[cand] - points[owner], axis=1) - reach_[cand] <= near
+        close = np.linalg.norm(t_centres[cand] - points[owner], axis=1) - reach_[cand] <= near  # may be
+        close[close] = _distance_to_triangles(points[owner[close]], target.points[target.tris[cand[close]]]) <= near
         facing = sign * np.einsum("kd,kd->k", target.normals[cand], normals[owner]) > 0
         ok |= np.bincount(owner, close & facing, len(suspect)) > 0
     out[suspect[ok]] = False
     return out
+
+
+def _distance_to_triangles(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """(k,) the distance from each point ``p`` (k, 3) to its triangle ``tri`` (k, 3, 3): to the
+    foot on the plane where it falls inside, else to the nearest edge."""
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    n = np.cross(b - a, c - a)
+    nn = (n * n).sum(axis=1)
+    flat = nn > TINY
+    foot = p - np.where(flat, ((p - a) * n).sum(axis=1) / np.where(flat, nn, 1.0), 0.0)[:, None] * n
+    inside = flat.copy()
+    for u, v in ((a, b), (b, c), (c, a)):
+        inside &= (np.cross(v - u, foot - u) * n).sum(axis=1) >= 0
+    d = np.where(inside, np.linalg.norm(p - foot, axis=1), np.inf)
+    for u, v in ((a, b), (b, c), (c, a)):
+        e = v - u
+        t = np.clip(((p - u) * e).sum(axis=1) / np.maximum((e * e).sum(axis=1), TINY), 0.0, 1.0)
+        d = np.minimum(d, np.linalg.norm(p - (u + t[:, None] * e), axis=1))
+    return d
 
 
 def wound_against(end: Surface, target: Surface) -> bool:
@@ -136,7 +157,7 @@ def arap_fit(fitted: np.ndarray, tris: np.ndarray, target: Surface, fixed: np.nd
     s_tri = tgt.closest(samples).tri
     sign = -1.0 if wound_against(Surface(start, tris), tgt) else 1.0
     s_normal = sign * tgt.normals[s_tri]
-    per_sample = weights * len(samples) * n / len(samples)
+    per_sample = weights * n  # about 1 per sample when there are as many samples as vertices
     near = _Near(regions, tris, n)
     reachable = _reachable(tgt, s_tri, near.to_surface(Surface(start, tris), samples, s_tri).distance)
     x = start.copy()
@@ -241,7 +262,7 @@ PULL_FACING = -0.2
 
 
 def pull(end: np.ndarray, tris: np.ndarray, target: Surface, fixed: np.ndarray | None = None,
-         tolerance: float = 0.002, regions=None):
+         tolerance: float = 0.002, regions=None, progress=None):
     """``end`` (vertices on ``target``) slid over the target so that each target sample has an
     end triangle on it: the corners of the end triangle closest to a sample pulled towards it,
     the displacement kept smooth over the source's edges, the result projected onto the target
@@ -274,6 +295,8 @@ def pull(end: np.ndarray, tris: np.ndarray, target: Surface, fixed: np.ndarray |
         if p99 <= tolerance:
             break
         steps += 1
+        if progress is not None:
+            progress(steps)
         ok = (np.einsum("sd,sd->s", surf.normals[hit.tri], s_normal) > PULL_FACING) & reachable
         rows = np.repeat(np.nonzero(ok)[0], 3)
         pm = sp.csr_matrix((hit.bary[ok].ravel(), (rows, tris[hit.tri[ok]].ravel())), shape=(len(samples), n))
